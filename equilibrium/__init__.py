@@ -1,0 +1,92 @@
+"""Static equilibrium of a robot at fixed frictional point contacts (Bretl & Lall, T-RO 2008).
+
+The support region — the horizontal CM positions at which contact forces inside the friction
+cones balance gravity — is the projection of the convex set of eq. (6). This package computes
+it with PROJECT (Fig. 3), tests CM positions against it with TEST-SAMPLE (Fig. 7), and offers
+the baselines the paper compares with. It depends only on numpy, scipy and Clarabel.
+"""
+
+import logging
+
+from .approximation import RegionApproximation, RegionStatus, Shape, default_box_half_width
+from .baselines import PolygonLookup, SocpPerQuery, linearized_region, support_polygon
+from .bounds import (
+    PROJECT_BOUND_CONSTANT,
+    theorem1_bound,
+    theorem1_iterations,
+    theorem2_bound,
+    theorem2_iterations,
+)
+from .clarabel_solver import (
+    ExtremalPoint,
+    ExtremalPointSolver,
+    FeasibilityResult,
+    FeasibilitySolver,
+    SolveStatus,
+)
+from .conic_form import ConicForm, build_conic_form
+from .contact import Contact
+from .exceptions import (
+    CacheFileError,
+    EquilibriumError,
+    InvalidContact,
+    InvalidParameter,
+    InvalidQuery,
+    InvalidStance,
+    SolverError,
+    StanceFileError,
+)
+from .friction_models import FrictionCone, FrictionModel, FrictionPyramid
+from .polygons import PolygonPair, convex_hull, points_in_convex_polygon, polygon_area
+from .project import ProjectResult, project
+from .socp_data import EquilibriumSOCP
+from .stance import STANDARD_GRAVITY, Stance
+from .test_sample import TestSampleCache, default_test_eps
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = [
+    "PROJECT_BOUND_CONSTANT",
+    "STANDARD_GRAVITY",
+    "CacheFileError",
+    "ConicForm",
+    "Contact",
+    "EquilibriumError",
+    "EquilibriumSOCP",
+    "ExtremalPoint",
+    "ExtremalPointSolver",
+    "FeasibilityResult",
+    "FeasibilitySolver",
+    "FrictionCone",
+    "FrictionModel",
+    "FrictionPyramid",
+    "InvalidContact",
+    "InvalidParameter",
+    "InvalidQuery",
+    "InvalidStance",
+    "PolygonLookup",
+    "PolygonPair",
+    "ProjectResult",
+    "RegionApproximation",
+    "RegionStatus",
+    "Shape",
+    "SocpPerQuery",
+    "SolveStatus",
+    "SolverError",
+    "Stance",
+    "StanceFileError",
+    "TestSampleCache",
+    "build_conic_form",
+    "convex_hull",
+    "default_box_half_width",
+    "default_test_eps",
+    "linearized_region",
+    "points_in_convex_polygon",
+    "polygon_area",
+    "project",
+    "support_polygon",
+    "theorem1_bound",
+    "theorem1_iterations",
+    "theorem2_bound",
+    "theorem2_iterations",
+]

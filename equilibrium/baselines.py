@@ -1,0 +1,108 @@
+"""The approximations and the brute-force test the paper compares against.
+
+* :func:`support_polygon`: the convex hull of the contacts' horizontal positions (Section I-A),
+  exact only when every friction cone contains the vertical.
+* :func:`linearized_region`: each friction cone replaced by an inscribed k-sided pyramid, then
+  projected exactly (Section I-E, Fig. 6).
+* :class:`SocpPerQuery`: one SOCP (8) per query (Section IV-B).
+* :class:`PolygonLookup`: membership in a fixed polygon, e.g. PROJECT's inner polygon computed
+  once (the "precompute" strategy of Fig. 9).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .clarabel_solver import FeasibilitySolver
+from .exceptions import InvalidQuery
+from .friction_models import FrictionModel, FrictionPyramid
+from .polygons import convex_hull, points_in_convex_polygon
+from .project import ProjectResult, project
+from .stance import Stance
+from .tolerances import DEGENERATE_WIDTH
+
+
+def support_polygon(stance: Stance) -> np.ndarray:
+    """Convex hull of the contacts' horizontal positions, counter-clockwise (m)."""
+    return convex_hull(stance.positions[:, :2])
+
+
+def linearized_region(stance: Stance, sides: int = 6, *, inscribed: bool = True,
+                      box_half_width: float | None = None,
+                      max_socps: int | None = 100_000) -> ProjectResult:
+    """Support region with each friction cone replaced by a k-sided pyramid, projected exactly.
+
+    The projection of the resulting polytope is a polygon; PROJECT with ε = 0 finds it exactly
+    (each edge's outer triangle closes once the LP's extremal point lies on the edge).
+    """
+    return project(stance, 0.0, friction=FrictionPyramid(sides, inscribed),
+                   box_half_width=box_half_width, max_socps=max_socps)
+
+
+def _as_points(points) -> np.ndarray:
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 1 and pts.shape == (2,):
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidQuery(f"queries must be a k×2 array, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise InvalidQuery("queries must be finite")
+    return pts
+
+
+class SocpPerQuery:
+    """Decide each query with its own SOCP (8); counts ``queries`` and ``socps``."""
+
+    def __init__(self, stance: Stance, friction: FrictionModel | None = None):
+        self.solver = FeasibilitySolver(stance, friction)
+        self.queries = 0
+
+    @property
+    def socps(self) -> int:
+        """SOCPs solved (one per query)."""
+        return self.solver.solves
+
+    def contains(self, point) -> bool:
+        """Whether the CM at ``point`` (m) is in equilibrium: one SOCP (8)."""
+        pts = _as_points(point)
+        self.queries += 1
+        return self.solver.feasible(pts[0])
+
+    def contains_many(self, points) -> np.ndarray:
+        """One SOCP per point, in order."""
+        pts = _as_points(points)
+        self.queries += len(pts)
+        return np.array([self.solver.feasible(p) for p in pts], dtype=bool)
+
+
+class PolygonLookup:
+    """Membership in a fixed convex polygon (m), counter-clockwise.
+
+    Args:
+        vertices: the polygon; 2 or 1 vertices for a segment or a point, none for empty.
+        tolerance: distance (m) within which a point on a degenerate polygon counts as inside.
+    """
+
+    def __init__(self, vertices: np.ndarray, tolerance: float = 0.0):
+        self.vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
+        self.tolerance = tolerance
+        self.queries = 0
+        self.socps = 0
+
+    @classmethod
+    def from_project(cls, result: ProjectResult, stance: Stance) -> PolygonLookup:
+        """Lookup in PROJECT's inner polygon (the precomputation strategy)."""
+        return cls(result.inner, DEGENERATE_WIDTH * stance.length_scale
+                   if len(result.inner) <= 2 else 0.0)
+
+    def contains(self, point) -> bool:
+        """Whether ``point`` lies in the polygon."""
+        self.queries += 1
+        return bool(points_in_convex_polygon(_as_points(point), self.vertices,
+                                             self.tolerance)[0])
+
+    def contains_many(self, points) -> np.ndarray:
+        """Vectorised membership."""
+        pts = _as_points(points)
+        self.queries += len(pts)
+        return points_in_convex_polygon(pts, self.vertices, self.tolerance)

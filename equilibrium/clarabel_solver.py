@@ -1,0 +1,218 @@
+"""Clarabel solvers for the paper's SOCPs (7) and (8), built once per stance.
+
+:class:`ExtremalPointSolver` solves (7), maximise aᵀz over the support region, for any
+direction a; :class:`FeasibilitySolver` solves (8), is there an equilibrium force
+distribution with the CM at y. Each builds Clarabel's problem once; between solves only the
+objective q (7) or two entries of the right-hand side b (8) change, through
+``DefaultSolver.update``.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .conic_form import ConicForm, build_conic_form
+from .exceptions import SolverError
+from .friction_models import FrictionModel
+from .stance import Stance
+from .tolerances import (
+    ACCEPT_RESIDUAL,
+    BOX_TOUCH,
+    SOLVER_MAX_ITERATIONS,
+    SOLVER_TOLERANCE,
+)
+
+log = logging.getLogger(__name__)
+
+
+class SolveStatus(enum.Enum):
+    """The project's reading of a Clarabel status."""
+
+    SOLVED = "solved"
+    """An optimal (7) or feasible (8) point was found."""
+    INFEASIBLE = "infeasible"
+    """(7): no equilibrium anywhere; (8): none with the CM at this position."""
+    UNBOUNDED = "unbounded"
+    """(7) without a bounding box: the region is unbounded in this direction."""
+
+
+_SOLVED = {clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved}
+_INFEASIBLE = {clarabel.SolverStatus.PrimalInfeasible,
+               clarabel.SolverStatus.AlmostPrimalInfeasible}
+_UNBOUNDED = {clarabel.SolverStatus.DualInfeasible, clarabel.SolverStatus.AlmostDualInfeasible}
+
+
+def solver_settings() -> clarabel.DefaultSettings:
+    """Clarabel settings used throughout: quiet, no presolve (so updates are always allowed)."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.presolve_enable = False
+    settings.tol_gap_abs = SOLVER_TOLERANCE
+    settings.tol_gap_rel = SOLVER_TOLERANCE
+    settings.tol_feas = SOLVER_TOLERANCE
+    settings.max_iter = SOLVER_MAX_ITERATIONS
+    return settings
+
+
+@dataclass(frozen=True)
+class ExtremalPoint:
+    """Result of (7) in one direction.
+
+    Attributes:
+        status: solved, infeasible (empty region) or unbounded.
+        point: the extremal CM position v (m), world frame (``None`` unless solved).
+        value: aᵀv (m × |a|).
+        on_box: v lies on the bounding box, so the true region extends beyond it.
+        forces: contact forces at v (n×3, N).
+        iterations: Clarabel's interior-point iterations.
+    """
+
+    status: SolveStatus
+    point: np.ndarray | None
+    value: float
+    on_box: bool
+    forces: np.ndarray | None
+    iterations: int
+
+
+def _accept_inexact(form: ConicForm, solution, status_name: str) -> bool:
+    """Whether an iterate that stopped early satisfies the constraints to ACCEPT_RESIDUAL."""
+    x = np.asarray(solution.x)
+    s = form.b - form.A @ x
+    zero_dim = form.cones[0].dim if hasattr(form.cones[0], "dim") else None
+    if zero_dim is None:
+        return False
+    violation = float(np.max(np.abs(s[:zero_dim]))) if zero_dim else 0.0
+    row = zero_dim
+    for cone in form.cones[1:]:
+        dim = cone.dim
+        block = s[row:row + dim]
+        if isinstance(cone, clarabel.NonnegativeConeT):
+            violation = max(violation, float(-block.min(initial=0.0)))
+        else:
+            violation = max(violation, float(np.linalg.norm(block[1:]) - block[0]))
+        row += dim
+    ok = violation <= ACCEPT_RESIDUAL
+    log.warning("Clarabel stopped with %s; residual %.2e %s", status_name, violation,
+                "accepted" if ok else "rejected")
+    return ok
+
+
+class ExtremalPointSolver:
+    """Problem (7): v = argmax aᵀz over the support region, for a stance (built once).
+
+    Args:
+        stance: the contacts.
+        friction: friction model (default: exact cone).
+        box_half_width: half-width (m) of a square bounding box, centred on the contacts'
+            centroid, inside which the region is computed; ``inf`` for none.
+    """
+
+    def __init__(self, stance: Stance, friction: FrictionModel | None = None,
+                 box_half_width: float = math.inf):
+        L = stance.length_scale
+        self.form = build_conic_form(stance, friction, with_cm=True,
+                                     box_half_width=box_half_width / L)
+        self.box_half_width = box_half_width
+        n_var = self.form.n_variables
+        self._q = np.zeros(n_var)
+        self._solver = clarabel.DefaultSolver(
+            sp.csc_matrix((n_var, n_var)), self._q, sp.csc_matrix(self.form.A), self.form.b,
+            self.form.cones, solver_settings())
+        self.solves = 0
+        self.solve_time = 0.0
+
+    def solve(self, direction: np.ndarray | tuple[float, float]) -> ExtremalPoint:
+        """Solve (7) in ``direction`` a (any non-zero 2-vector)."""
+        form = self.form
+        n = form.n_forces
+        a0, a1 = float(direction[0]), float(direction[1])
+        scale = math.hypot(a0, a1)
+        q = self._q
+        q[n] = -a0 / scale
+        q[n + 1] = -a1 / scale
+        start = time.perf_counter()
+        self._solver.update(q=q)
+        solution = self._solver.solve()
+        self.solve_time += time.perf_counter() - start
+        self.solves += 1
+        status = solution.status
+        if status in _INFEASIBLE:
+            return ExtremalPoint(SolveStatus.INFEASIBLE, None, -math.inf, False, None,
+                                 solution.iterations)
+        if status in _UNBOUNDED:
+            return ExtremalPoint(SolveStatus.UNBOUNDED, None, math.inf, False, None,
+                                 solution.iterations)
+        if status not in _SOLVED and not _accept_inexact(form, solution, str(status)):
+            raise SolverError(f"Clarabel could not solve (7) in direction {(a0, a1)}: "
+                              f"{status}", status=str(status))
+        x = np.asarray(solution.x)
+        y_norm = x[n:n + 2]
+        point = form.to_world(y_norm)
+        on_box = bool(math.isfinite(form.box_half_width) and np.max(np.abs(y_norm))
+                      >= form.box_half_width - BOX_TOUCH)
+        forces = x[:n].reshape(-1, 3) * form.weight
+        return ExtremalPoint(SolveStatus.SOLVED, point, a0 * point[0] + a1 * point[1], on_box,
+                             forces, solution.iterations)
+
+
+@dataclass(frozen=True)
+class FeasibilityResult:
+    """Result of (8) at one CM position: ``feasible`` and, if so, contact forces (n×3, N)."""
+
+    feasible: bool
+    forces: np.ndarray | None
+    iterations: int
+
+
+class FeasibilitySolver:
+    """Problem (8): is there x with A1 x = t − A2 y, ‖B_i x_i‖ ≤ u_iᵀ x_i? (built once)."""
+
+    def __init__(self, stance: Stance, friction: FrictionModel | None = None):
+        self.form = build_conic_form(stance, friction, with_cm=False)
+        n_var = self.form.n_variables
+        self._b = self.form.b.copy()
+        self._rows = np.array(self.form.torque_rows)
+        self._solver = clarabel.DefaultSolver(
+            sp.csc_matrix((n_var, n_var)), np.zeros(n_var), sp.csc_matrix(self.form.A),
+            self._b, self.form.cones, solver_settings())
+        self.solves = 0
+        self.solve_time = 0.0
+
+    def solve(self, y: np.ndarray | tuple[float, float]) -> FeasibilityResult:
+        """Solve (8) with the CM's horizontal position at ``y`` (m)."""
+        form = self.form
+        y_norm = form.to_normalised(np.array([float(y[0]), float(y[1])]))
+        # Moment rows: sum T(r~) x~ = (y~2, -y~1, 0).
+        values = np.array([y_norm[1], -y_norm[0]])
+        start = time.perf_counter()
+        self._solver.update(b=(self._rows, values))
+        solution = self._solver.solve()
+        self.solve_time += time.perf_counter() - start
+        self.solves += 1
+        status = solution.status
+        if status in _INFEASIBLE:
+            return FeasibilityResult(False, None, solution.iterations)
+        self._b[self._rows] = values
+        if status in _SOLVED or _accept_inexact(_with_b(form, self._b), solution, str(status)):
+            forces = np.asarray(solution.x).reshape(-1, 3) * form.weight
+            return FeasibilityResult(True, forces, solution.iterations)
+        return FeasibilityResult(False, None, solution.iterations)
+
+    def feasible(self, y: np.ndarray | tuple[float, float]) -> bool:
+        """Whether the CM at ``y`` (m) admits static equilibrium."""
+        return self.solve(y).feasible
+
+
+def _with_b(form: ConicForm, b: np.ndarray) -> ConicForm:
+    from dataclasses import replace
+
+    return replace(form, b=b.copy())

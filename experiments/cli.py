@@ -1,0 +1,268 @@
+"""The ``stanceplan`` command line.
+
+Subcommands (``stanceplan SUBCOMMAND --help`` for each):
+
+* ``region STANCE.json [--eps E] [--json OUT] [--plot OUT.png]``: PROJECT (Fig. 3).
+* ``test STANCE.json POINTS.csv [--method test-sample|socp|project] [--eps E]``: membership of
+  CM positions, as CSV ``x,y,feasible`` on stdout, a summary on stderr.
+
+Bad input prints one line ``error: ...`` on stderr and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+EXIT_BAD_INPUT = 2
+
+
+class UsageError(Exception):
+    """Bad command-line input: printed as one ``error:`` line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _positive_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be positive and finite, got {text!r}")
+        return value
+
+    return parse
+
+
+def _nonnegative_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(value) or value < 0:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be non-negative and finite, got {text!r}")
+        return value
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    from equilibrium.tolerances import (
+        DEFAULT_BOX_FACTOR,
+        DEFAULT_PROJECT_RELATIVE_EPS,
+        DEFAULT_TEST_EPS,
+    )
+
+    parser = _Parser(prog="stanceplan", description="Motion planning for legged and climbing "
+                     "robots under exact static-equilibrium constraints.")
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    region = sub.add_parser("region", help="compute a stance's support region (PROJECT)",
+                            description="Compute the support region of a stance with PROJECT "
+                            "(Bretl & Lall 2008, Fig. 3) and write it as JSON.")
+    region.add_argument("stance", help="stance file (JSON)")
+    region.add_argument("--eps", type=_nonnegative_float("--eps"), default=None,
+                        help="area gap area(outer) - area(inner) to reach, m² (default "
+                        f"{DEFAULT_PROJECT_RELATIVE_EPS:g} × the initial outer area)")
+    region.add_argument("--json", metavar="OUT.json", help="write the region here "
+                        "(default: standard output)")
+    region.add_argument("--plot", metavar="OUT.png", help="also draw the region as a PNG")
+    region.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
+                        help="half-width (m) of the bounding box for unbounded regions "
+                        f"(default {DEFAULT_BOX_FACTOR:g} × the contacts' spread, at least 1 m)")
+    region.add_argument("--linearized", type=int, default=None, metavar="K",
+                        help="also compute the region with K-sided inscribed friction "
+                        "pyramids (drawn in the plot, stored under 'linearized')")
+
+    test = sub.add_parser("test", help="test CM positions for static equilibrium",
+                          description="Read CM positions (CSV with header x,y, metres) and "
+                          "print x,y,feasible (1 or 0) in input order.")
+    test.add_argument("stance", help="stance file (JSON)")
+    test.add_argument("points", help="CSV file with header x,y ('-' for standard input)")
+    test.add_argument("--method", choices=("test-sample", "socp", "project"),
+                      default="test-sample", help="TEST-SAMPLE cache (default), one SOCP (8) "
+                      "per query, or PROJECT once then lookup in its inner polygon")
+    test.add_argument("--eps", type=_positive_float("--eps"), default=None,
+                      help=f"ε in m²: TEST-SAMPLE's (default {DEFAULT_TEST_EPS:g}, scaled by "
+                      "the stance's size² below 1 m) or PROJECT's area gap (default "
+                      f"{DEFAULT_PROJECT_RELATIVE_EPS:g} × the initial outer area)")
+    test.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
+                      help="bounding box half-width (m) for unbounded regions")
+    return parser
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return f"stanceplan {version('stanceplan')}"
+    except Exception:  # pragma: no cover - not installed
+        return "stanceplan (not installed)"
+
+
+def read_points(path: str) -> np.ndarray:
+    """Read a CSV of CM positions with header ``x,y``; errors name the line."""
+    if path == "-":
+        lines = sys.stdin.read().splitlines()
+        name = "<stdin>"
+    else:
+        try:
+            lines = Path(path).read_text().splitlines()
+        except OSError as exn:
+            raise UsageError(f"{path}: cannot read: {exn.strerror or exn}") from None
+        except UnicodeDecodeError:
+            raise UsageError(f"{path}: not a text file") from None
+        name = path
+    rows = list(csv.reader(lines))
+    numbered = [(i + 1, r) for i, r in enumerate(rows) if any(c.strip() for c in r)]
+    if not numbered:
+        raise UsageError(f"{name}: empty file: expected a header 'x,y'")
+    header_line, header = numbered[0]
+    header = [h.strip().lower() for h in header]
+    if "x" not in header or "y" not in header:
+        raise UsageError(f"{name}:{header_line}: expected a header 'x,y', got "
+                         f"{','.join(header)!r}")
+    ix, iy = header.index("x"), header.index("y")
+    out = []
+    for line, row in numbered[1:]:
+        if len(row) != len(header):
+            raise UsageError(f"{name}:{line}: expected {len(header)} fields, got {len(row)}")
+        try:
+            x, y = float(row[ix]), float(row[iy])
+        except ValueError:
+            raise UsageError(f"{name}:{line}: not a number in {','.join(row)!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise UsageError(f"{name}:{line}: non-finite value in {','.join(row)!r}")
+        out.append((x, y))
+    return np.array(out, dtype=float).reshape(-1, 2)
+
+
+def cmd_region(args: argparse.Namespace) -> int:
+    """``stanceplan region``."""
+    from equilibrium import Stance, linearized_region, project
+
+    stance = Stance.load(args.stance)
+    result = project(stance, args.eps, box_half_width=args.box)
+    doc = result.to_json_dict()
+    extra = []
+    if args.linearized is not None:
+        if args.linearized < 3:
+            raise UsageError(f"--linearized must be at least 3, got {args.linearized}")
+        lin = linearized_region(stance, args.linearized, box_half_width=args.box)
+        doc["linearized"] = {"sides": args.linearized, "status": lin.status.value,
+                             "polygon": lin.inner.tolist(), "area": lin.area_inner}
+        extra.append((f"linearised, {args.linearized}-sided pyramids", lin.inner))
+    text = json.dumps(doc, indent=1)
+    summary = (f"region: {result.status.value}, {len(result.inner)} inner vertices, "
+               f"area inner {result.area_inner:.6g} m², outer {result.area_outer:.6g} m², "
+               f"{result.socps} SOCPs, {result.time:.3f} s")
+    if args.json:
+        _write(args.json, text + "\n")
+        print(summary)
+    else:
+        print(text)
+        print(summary, file=sys.stderr)
+    if args.plot:
+        from .plots import plot_region
+
+        _ensure_parent(args.plot)
+        plot_region(stance, result, args.plot, extra=extra)
+        print(f"plot: {args.plot}", file=sys.stderr if not args.json else sys.stdout)
+    return 0
+
+
+def cmd_test(args: argparse.Namespace) -> int:
+    """``stanceplan test``."""
+    from equilibrium import PolygonLookup, SocpPerQuery, Stance, TestSampleCache, project
+
+    stance = Stance.load(args.stance)
+    points = read_points(args.points)
+    start = time.perf_counter()
+    if args.method == "test-sample":
+        tester = TestSampleCache(stance, args.eps, box_half_width=args.box)
+        answers = np.array([tester.contains(p) for p in points], dtype=bool)
+        socps = tester.socps
+    elif args.method == "socp":
+        per_query = SocpPerQuery(stance)
+        answers = per_query.contains_many(points)
+        socps = per_query.socps
+    else:
+        result = project(stance, args.eps, box_half_width=args.box)
+        answers = PolygonLookup.from_project(result, stance).contains_many(points)
+        socps = result.socps
+    elapsed = time.perf_counter() - start
+    out = ["x,y,feasible"]
+    out.extend(f"{x!r},{y!r},{int(f)}" for (x, y), f in zip(points.tolist(), answers,
+                                                            strict=True))
+    sys.stdout.write("\n".join(out) + "\n")
+    print(f"queries={len(points)} socps={socps} feasible={int(answers.sum())} "
+          f"time={elapsed:.4f}s method={args.method}", file=sys.stderr)
+    return 0
+
+
+def _ensure_parent(path: str) -> None:
+    parent = Path(path).parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exn:
+        raise UsageError(f"{path}: cannot create folder: {exn.strerror or exn}") from None
+
+
+def _write(path: str, text: str) -> None:
+    _ensure_parent(path)
+    try:
+        Path(path).write_text(text)
+    except OSError as exn:
+        raise UsageError(f"{path}: cannot write: {exn.strerror or exn}") from None
+
+
+COMMANDS = {"region": cmd_region, "test": cmd_test}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``stanceplan`` console script; returns the exit status."""
+    from equilibrium import EquilibriumError
+
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except UsageError as exn:
+        print(f"error: {exn}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except EquilibriumError as exn:
+        print(f"error: {exn}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exn:  # a bug: still one line, unless debugging
+        if os.environ.get("STANCEPLAN_DEBUG"):
+            raise
+        print(f"error: internal error ({type(exn).__name__}: {exn}); set STANCEPLAN_DEBUG=1 "
+              "for a traceback", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
