@@ -124,9 +124,11 @@ class RegionApproximation:
         self.initialize()
         if self.shape is Shape.EMPTY:
             return RegionStatus.EMPTY
+        if self.touched_box:
+            return RegionStatus.UNBOUNDED
         if self.shape in (Shape.POINT, Shape.SEGMENT):
             return RegionStatus.DEGENERATE
-        return RegionStatus.UNBOUNDED if self.touched_box else RegionStatus.OK
+        return RegionStatus.OK
 
     def _solve(self, direction: tuple[float, float]) -> ExtremalPoint:
         result = self.solver.solve(direction)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -103,7 +104,7 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             return meta, arrays
     except OSError as exn:
         raise CacheFileError(f"cannot read: {exn}", path=str(path)) from exn
-    except (ValueError, KeyError, TypeError) as exn:
+    except (ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as exn:
         raise CacheFileError(f"corrupt cache file: {exn}", path=str(path)) from exn
     raise CacheFileError("cache files must end in .npz or .json", path=str(path))
 

@@ -12,6 +12,9 @@ from .exceptions import InvalidContact
 
 Vector3 = tuple[float, float, float]
 
+_UNIT_TOLERANCE = 4e-16
+"""A normal whose length is within this of 1 (a few ulps) is kept as given."""
+
 
 def _vector3(name: str, value: object) -> Vector3:
     try:
@@ -68,7 +71,8 @@ class Contact:
         if norm == 0.0 or not math.isfinite(norm) or norm < 1e-300:
             raise InvalidContact(f"normal must be non-zero, got {list(self.normal)!r}",
                                  field="normal", value=self.normal)
-        normal = (normal[0] / norm, normal[1] / norm, normal[2] / norm)
+        if abs(norm - 1.0) > _UNIT_TOLERANCE:  # keeps normalisation idempotent
+            normal = (normal[0] / norm, normal[1] / norm, normal[2] / norm)
         friction = _scalar("friction", self.friction)
         if friction < 0.0:
             raise InvalidContact(f"friction must be non-negative, got {friction!r}",
