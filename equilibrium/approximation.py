@@ -154,8 +154,8 @@ class RegionApproximation:
             support.append(SupportPoint(a, (float(r.point[0]), float(r.point[1]))))
         pts = np.array([s.point for s in support])
         tol = self.width_tolerance
-        diam, (ip, iq) = max(((float(np.linalg.norm(pts[i] - pts[j])), (i, j))
-                              for i in range(3) for j in range(i + 1, 3)))
+        diam, (ip, iq) = max((float(np.linalg.norm(pts[i] - pts[j])), (i, j))
+                              for i in range(3) for j in range(i + 1, 3))
         if diam <= tol:
             # All three supporting lines pass through one point: the region is that point.
             self._set_degenerate(pts.mean(axis=0, keepdims=True))
@@ -174,7 +174,7 @@ class RegionApproximation:
                 extra.append(SupportPoint(a, (float(r.point[0]), float(r.point[1]))))
             ext = np.array([s.point for s in extra])
             if np.max(np.abs((ext - p) @ normal)) <= tol:
-                ends = []
+                ends: list[np.ndarray] = []
                 for sign in (1.0, -1.0):
                     r = self._solve((float(sign * d[0]), float(sign * d[1])))
                     if r.status is not SolveStatus.SOLVED or r.point is None:
@@ -186,8 +186,7 @@ class RegionApproximation:
         try:
             self.pair = PolygonPair.from_support_points(support, tol, self.exact_height)
         except ValueError:
-            ends = pts[[ip, iq]]
-            self._set_degenerate(ends)
+            self._set_degenerate(pts[[ip, iq]])
             return
         self.shape = Shape.POLYGON
         self.initial_socps = self.socps
@@ -214,7 +213,7 @@ class RegionApproximation:
         r = self._solve(pair.edge_normal(j))
         if r.status is not SolveStatus.SOLVED or r.point is None:
             raise SolverError(f"SOCP (7) failed during refinement: {r.status}")
-        return pair.split(j, r.point)
+        return pair.split(j, (float(r.point[0]), float(r.point[1])))
 
     def refine_to(self, eps: float, max_socps: int | None = None) -> bool:
         """PROJECT's loop (Fig. 3): refine the largest outer triangle until the gap ≤ ε.

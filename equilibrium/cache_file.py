@@ -77,7 +77,7 @@ def save_cache(cache: TestSampleCache, path: Path) -> None:
         tmp.replace(path)
     elif suffix == ".npz":
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)  # type: ignore[arg-type]
         tmp.replace(path)
     else:
         raise CacheFileError("cache files must end in .npz or .json", path=str(path))

@@ -266,24 +266,25 @@ class PolygonPair:
         self._arrays = None
         if k == 0 and theta < self.ang[0]:
             # v lands after the angular wrap: it becomes vertex 0.
-            self.wx[j], self.wy[j] = p1x, p1y
-            self.area[j] = 0.0
-            self.uid[j] = self._new_uid()
-            for lst, val in ((self.vx, nvx), (self.vy, nvy), (self.wx, p2x), (self.wy, p2y),
-                             (self.ang, theta), (self.area, 0.0), (self.uid, self._new_uid())):
-                lst.insert(0, val)
-            first, second = j + 1, 0
+            at, first, second = 0, j + 1, 0
         else:
-            at = j + 1
-            self.wx[j], self.wy[j] = p1x, p1y
-            self.uid[j] = self._new_uid()
-            for lst, val in ((self.vx, nvx), (self.vy, nvy), (self.wx, p2x), (self.wy, p2y),
-                             (self.ang, theta), (self.area, 0.0), (self.uid, self._new_uid())):
-                lst.insert(at, val)
-            first, second = j, at
+            at, first, second = j + 1, j, j + 1
+        self.wx[j], self.wy[j] = p1x, p1y
+        self.uid[j] = self._new_uid()
+        self._insert(at, nvx, nvy, p2x, p2y, theta)
         self.area[first] = self._triangle_area(first)
         self.area[second] = self._triangle_area(second)
         return [first, second]
+
+    def _insert(self, at: int, vx: float, vy: float, wx: float, wy: float,
+                theta: float) -> None:
+        self.vx.insert(at, vx)
+        self.vy.insert(at, vy)
+        self.wx.insert(at, wx)
+        self.wy.insert(at, wy)
+        self.ang.insert(at, theta)
+        self.area.insert(at, 0.0)
+        self.uid.insert(at, self._new_uid())
 
     def index_of(self, uid: int) -> int:
         """Current index of the edge with identifier ``uid`` (ValueError if gone)."""

@@ -75,10 +75,10 @@ class EquilibriumSOCP:
         for i in range(self.n_contacts):
             block = slice(3 * i, 3 * i + 3)
             xi = x[block]
-            tangential = np.linalg.norm(self.B[block, block] @ xi)
+            tangential = float(np.linalg.norm(self.B[block, block] @ xi))
             worst = max(worst, tangential - float(self.u[block] @ xi))
             mu_nu = self.u[block]
-            mu = np.linalg.norm(mu_nu)
+            mu = float(np.linalg.norm(mu_nu))
             if np.isfinite(self.max_normal_force[i]) and mu > 0:
-                worst = max(worst, float(mu_nu @ xi) / mu - self.max_normal_force[i])
+                worst = max(worst, float(mu_nu @ xi) / mu - float(self.max_normal_force[i]))
         return worst

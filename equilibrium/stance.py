@@ -186,7 +186,7 @@ class Stance:
             ):
                 raise InvalidStance(f"gravity must be a list of 3 numbers, got {gravity!r}",
                                     field="gravity", value=gravity)
-            return cls(tuple(contacts), data["mass"], tuple(gravity))  # type: ignore[arg-type]
+            return cls(tuple(contacts), data["mass"], tuple(gravity))
         except InvalidStance as exn:
             raise StanceFileError(str(exn), path=source) from exn
 

@@ -63,11 +63,12 @@ What hpp does that one must know
       input, and next to such a configuration PP can also be silently wrong (probe: the
       inclined quadruped yawed by 45.1 deg, 4 edges, 5 of 1500 points "stable" by PP where LP
       and DLP give robustness -0.7 to -2.6 N).
-    * PP on a wrench cone that is not full-dimensional (fewer than 3 non-collinear contacts):
-      hpp copies cddlib's equality rows wrongly (``m_H(i) = -m_H(j)`` on single coefficients)
-      and answers "stable" on a set of positive area where LP and DLP find none (the true set
-      is a segment or a point). Caught here from the rank of the contact wrench span
-      (:attr:`HppEquilibrium.wrench_rank` < 6 makes a PP setup fail).
+    * PP on a wrench cone that is not full-dimensional (fewer than 3 non-collinear contacts)
+      answers "stable" on a set of positive area where LP and DLP find none (the true set is a
+      segment or a point). The likely cause, in the upstream source: cddlib's equality rows are
+      turned into inequalities with single-index ``m_H(i) = -m_H(j)``, copying one coefficient
+      of a freshly resized matrix instead of a row. Caught here from the rank of the contact
+      wrench span (:attr:`HppEquilibrium.wrench_rank` < 6 makes a PP setup fail).
     * LP (primal) with qpOASES is slow (about 0.05, 0.3-2, 1-25 ms per query at 4, 8, 16
       edges) and often stops at MAX_ITER_REACHED far outside the support region (a third of
       the queries on the flat quadruped at 16 edges in a 1.4 m box): those are errors here.
@@ -110,6 +111,7 @@ __all__ = [
     "Query",
     "load",
     "native_stdout_silenced",
+    "version",
 ]
 
 DISTRIBUTION = "hpp-centroidal-dynamics"
@@ -315,7 +317,7 @@ def _single_mu(mu: float | Sequence[float] | ArrayLike) -> float:
         raise ValueError(f"friction coefficients must be finite and >= 0, got {values}")
     if np.ptp(values) > 1e-12 * max(1.0, float(np.max(values))):
         raise ValueError(
-            f"hpp-centroidal-dynamics takes one friction coefficient for all contacts; "
+            "hpp-centroidal-dynamics takes one friction coefficient for all contacts; "
             f"this stance has {sorted(set(values.tolist()))}"
         )
     return float(values[0])

@@ -49,7 +49,7 @@ def _paper_socp(stance: Stance, with_y: bool, y_fixed=None, box=None):
         blk[0, 3 * i:3 * i + 3] = -data.u[3 * i:3 * i + 3]
         blk[1:, 3 * i:3 * i + 3] = -data.B[3 * i:3 * i + 3, 3 * i:3 * i + 3]
         soc.append(blk)
-    A = np.vstack([rows_eq] + lin_rows + soc)
+    A = np.vstack([rows_eq, *lin_rows, *soc])
     b = np.concatenate([rhs_eq, lin_rhs, np.zeros(4 * len(soc))])
     cones = [clarabel.ZeroConeT(6)]
     if lin_rows:

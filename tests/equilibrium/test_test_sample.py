@@ -210,7 +210,7 @@ def test_loading_a_cache_for_another_stance_or_a_corrupt_file_fails_clearly(tmp_
     npz.write_bytes(npz.read_bytes()[:50])
     with pytest.raises(CacheFileError):
         TestSampleCache.load(npz, a)
-    with pytest.raises(CacheFileError, match=".npz or .json"):
+    with pytest.raises(CacheFileError, match=r"\.npz or \.json"):
         cache.save(tmp_path / "a.pkl")
 
 
