@@ -11,12 +11,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .clarabel_solver import FeasibilitySolver
 from .exceptions import InvalidQuery
 from .friction_models import FrictionModel, FrictionPyramid
-from .polygons import convex_hull, points_in_convex_polygon
+from .polygons import INSIDE, PolygonPair, convex_hull, points_in_convex_polygon
 from .project import ProjectResult, project
 from .stance import Stance
 from .tolerances import DEGENERATE_WIDTH
@@ -83,21 +85,30 @@ class PolygonLookup:
         tolerance: distance (m) within which a point on a degenerate polygon counts as inside.
     """
 
-    def __init__(self, vertices: np.ndarray, tolerance: float = 0.0):
+    def __init__(self, vertices: np.ndarray, tolerance: float = 0.0,
+                 pair: PolygonPair | None = None):
         self.vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
         self.tolerance = tolerance
         self.queries = 0
         self.socps = 0
+        self._pair = pair
 
     @classmethod
     def from_project(cls, result: ProjectResult, stance: Stance) -> PolygonLookup:
-        """Lookup in PROJECT's inner polygon (the precomputation strategy)."""
+        """Lookup in PROJECT's inner polygon (the precomputation strategy); uses the result's
+        polygon pair for an O(log N) angular lookup when it has one."""
+        pair = result.approximation.pair
         return cls(result.inner, DEGENERATE_WIDTH * stance.length_scale
-                   if len(result.inner) <= 2 else 0.0)
+                   if len(result.inner) <= 2 else 0.0, pair)
 
     def contains(self, point) -> bool:
         """Whether ``point`` lies in the polygon."""
         self.queries += 1
+        if self._pair is not None:
+            x, y = float(point[0]), float(point[1])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+            return self._pair.locate(x, y)[0] == INSIDE
         return bool(points_in_convex_polygon(_as_points(point), self.vertices,
                                              self.tolerance)[0])
 
@@ -105,4 +116,6 @@ class PolygonLookup:
         """Vectorised membership."""
         pts = _as_points(points)
         self.queries += len(pts)
+        if self._pair is not None:
+            return self._pair.locate_many(pts)[0]
         return points_in_convex_polygon(pts, self.vertices, self.tolerance)

@@ -85,7 +85,7 @@ class PolygonPair:
         for j in range(len(self.vx)):
             self.area.append(self._triangle_area(j))
             self.uid.append(self._new_uid())
-        self._arrays: tuple[np.ndarray, ...] | None = None
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray, int, int] | None = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -205,34 +205,51 @@ class PolygonPair:
             return IN_GAP, j
         return OUTSIDE, j
 
-    def _as_arrays(self) -> tuple[np.ndarray, ...]:
+    def _as_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+        """Per-edge line coefficients and an angular bucket table, for :meth:`locate_many`.
+
+        Edge j's three lines (inner edge, and the outer triangle's two sides) are stored as
+        (e_x, e_y, c) with "left of the line" ⟺ e_x y − e_y x ≥ c. The bucket table gives, for
+        each of M equal angular buckets, the number of vertex angles below the bucket's start.
+        """
         if self._arrays is None:
-            vx = np.array(self.vx)
-            vy = np.array(self.vy)
-            self._arrays = (np.array(self.ang), vx, vy, np.roll(vx, -1), np.roll(vy, -1),
-                            np.array(self.wx), np.array(self.wy))
+            n = len(self.vx)
+            ang = np.array(self.ang)
+            vx, vy = np.array(self.vx), np.array(self.vy)
+            kx, ky = np.roll(vx, -1), np.roll(vy, -1)
+            wx, wy = np.array(self.wx), np.array(self.wy)
+            ex, ey = kx - vx, ky - vy
+            f1x, f1y = wx - vx, wy - vy
+            f2x, f2y = kx - wx, ky - wy
+            coef = np.column_stack([ex, ey, ex * vy - ey * vx, f1x, f1y, f1x * vy - f1y * vx,
+                                    f2x, f2y, f2x * wy - f2y * wx])
+            buckets = int(min(max(1024, 16 * n), 1 << 20))
+            starts = -math.pi + (2.0 * math.pi / buckets) * np.arange(buckets) - 1e-12
+            table = np.searchsorted(ang, starts, side="right")
+            self._arrays = (coef, table, np.append(ang, np.inf), buckets, n)
         return self._arrays
 
-    def locate_many(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised :meth:`locate` for a k×2 array: (codes, edges)."""
-        ang, vx, vy, kx, ky, wx, wy = self._as_arrays()
+    def locate_many(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Vectorised :meth:`locate` for a k×2 array: (inside, in_gap, edge) arrays."""
+        coef, table, ang_pad, buckets, n = self._as_arrays()
         px = points[:, 0]
         py = points[:, 1]
-        j = np.searchsorted(ang, np.arctan2(py - self.cy, px - self.cx), side="right") - 1
-        j[j < 0] = len(ang) - 1
-        ax = vx[j]
-        ay = vy[j]
-        bx = kx[j]
-        by = ky[j]
-        inside = (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
-        cx = wx[j]
-        cy = wy[j]
-        in_gap = ~inside & ((cx - ax) * (py - ay) - (cy - ay) * (px - ax) >= 0.0) & (
-            (bx - cx) * (py - cy) - (by - cy) * (px - cx) >= 0.0)
-        codes = np.full(len(px), OUTSIDE, dtype=np.int8)
-        codes[inside] = INSIDE
-        codes[in_gap] = IN_GAP
-        return codes, j
+        theta = np.arctan2(py - self.cy, px - self.cx)
+        b = ((theta + math.pi) * (buckets / (2.0 * math.pi))).astype(np.intp)
+        np.minimum(b, buckets - 1, out=b)
+        k = table[b]
+        while True:  # advance past vertex angles inside the bucket
+            step = theta >= ang_pad[k]
+            if not step.any():
+                break
+            k += step
+        j = k - 1
+        j[j < 0] = n - 1
+        c = coef.take(j, axis=0)
+        inside = c[:, 0] * py - c[:, 1] * px >= c[:, 2]
+        in_gap = (c[:, 3] * py - c[:, 4] * px >= c[:, 5]) & (c[:, 6] * py - c[:, 7] * px >= c[:, 8])
+        in_gap &= ~inside
+        return inside, in_gap, j
 
     # ------------------------------------------------------------------ refinement
     def split(self, j: int, v: Sequence[float]) -> list[int]:

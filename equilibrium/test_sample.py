@@ -142,11 +142,14 @@ class TestSampleCache:
         Points inside Y_inner or outside Y_outer are decided in one vectorised pass; the rest
         go one by one through TEST-SAMPLE's update, in input order.
         """
-        pts = np.asarray(points, dtype=float)
+        try:
+            pts = np.asarray(points, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidQuery("a batch must be a k×2 array of numbers") from None
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise InvalidQuery(f"a batch must be a k×2 array, got shape {pts.shape}",
                                value=pts.shape)
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():
             bad = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
             raise InvalidQuery(f"query {bad} is not finite: {pts[bad].tolist()}",
                                value=pts[bad])
@@ -159,9 +162,8 @@ class TestSampleCache:
         if pair is None:
             self.hits += k
             return self.approx.degenerate_contains(pts)
-        codes, _ = pair.locate_many(pts)
-        result = codes == INSIDE
-        undecided = np.flatnonzero(codes == IN_GAP)
+        result, in_gap, _ = pair.locate_many(pts)
+        undecided = np.flatnonzero(in_gap)
         self.hits += k - len(undecided)
         for i in undecided:
             x, y = float(pts[i, 0]), float(pts[i, 1])
@@ -174,13 +176,22 @@ class TestSampleCache:
         return result
 
     def _contains_slow(self, x: float, y: float) -> bool:
-        self.approx.initialize()
-        self._pair = self.approx.pair
-        if self._pair is None:
-            self.hits += 1
-            return bool(self.approx.degenerate_contains(np.array([[x, y]]))[0])
-        self.queries -= 1
-        return self.contains((x, y))
+        """A query before initialisation, or on an empty, point or segment region."""
+        approx = self.approx
+        approx.initialize()
+        self._pair = approx.pair
+        if self._pair is not None:
+            self.queries -= 1
+            return self.contains((x, y))
+        self.hits += 1
+        seg = approx.segment
+        if seg is None:
+            return False
+        px, py = float(seg[0, 0]), float(seg[0, 1])
+        dx, dy = float(seg[-1, 0]) - px, float(seg[-1, 1]) - py
+        dd = dx * dx + dy * dy
+        s = 0.0 if dd == 0.0 else min(1.0, max(0.0, ((x - px) * dx + (y - py) * dy) / dd))
+        return math.hypot(x - px - s * dx, y - py - s * dy) <= approx.width_tolerance
 
     def _update(self, x: float, y: float, j: int) -> bool:
         """TEST-SAMPLE's loop (Fig. 7) for a query in the outer triangle of edge j."""
