@@ -26,6 +26,7 @@ from .clarabel_solver import (
 )
 from .conic_form import ConicForm, build_conic_form
 from .contact import Contact
+from .convex_projection import ConvexProjection
 from .exceptions import (
     CacheFileError,
     EquilibriumError,
@@ -37,7 +38,14 @@ from .exceptions import (
     StanceFileError,
 )
 from .friction_models import FrictionCone, FrictionModel, FrictionPyramid
-from .polygons import PolygonPair, convex_hull, points_in_convex_polygon, polygon_area
+from .polygons import (
+    PolygonPair,
+    SupportPoint,
+    convex_hull,
+    convex_intersection,
+    points_in_convex_polygon,
+    polygon_area,
+)
 from .project import ProjectResult, project
 from .socp_data import EquilibriumSOCP
 from .stance import STANDARD_GRAVITY, Stance
@@ -51,6 +59,7 @@ __all__ = [
     "CacheFileError",
     "ConicForm",
     "Contact",
+    "ConvexProjection",
     "EquilibriumError",
     "EquilibriumSOCP",
     "ExtremalPoint",
@@ -75,9 +84,11 @@ __all__ = [
     "SolverError",
     "Stance",
     "StanceFileError",
+    "SupportPoint",
     "TestSampleCache",
     "build_conic_form",
     "convex_hull",
+    "convex_intersection",
     "default_box_half_width",
     "default_test_eps",
     "linearized_region",

@@ -14,6 +14,7 @@ import heapq
 import logging
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -76,6 +77,14 @@ def check_eps(eps: float, name: str = "eps", *, allow_zero: bool = False) -> flo
     return eps
 
 
+class SupportOracle(Protocol):
+    """Anything that solves (7): the farthest point of a convex set in a direction."""
+
+    def solve(self, direction: tuple[float, float]) -> ExtremalPoint:
+        """The extremal point in ``direction``."""
+        ...
+
+
 @dataclass
 class UpdateRecord:
     """One TEST-SAMPLE update: the triangle area α0 that held the query, and the SOCPs spent."""
@@ -101,13 +110,34 @@ class RegionApproximation:
         if isinstance(box_half_width, bool) or not isinstance(box_half_width, (int, float)) \
                 or not math.isfinite(box_half_width) or box_half_width <= 0:
             raise InvalidParameter("box_half_width", box_half_width, "positive and finite (m)")
-        self.stance = stance
+        self.stance: Stance | None = stance
         self.friction = friction or FrictionCone()
         self.box_half_width = float(box_half_width)
-        L = stance.length_scale
-        self.exact_height = EDGE_EXACT * L
-        self.width_tolerance = DEGENERATE_WIDTH * L
-        self.solver = ExtremalPointSolver(stance, self.friction, self.box_half_width)
+        self.solver: SupportOracle = ExtremalPointSolver(stance, self.friction,
+                                                         self.box_half_width)
+        self._setup(stance.length_scale)
+
+    @classmethod
+    def from_oracle(cls, oracle: SupportOracle, length_scale: float,
+                    box_half_width: float = math.inf) -> RegionApproximation:
+        """Approximate the projection of any convex set given by its extremal-point oracle.
+
+        PROJECT and TEST-SAMPLE only need ``oracle.solve(a)``, returning the set's farthest
+        point in direction a (paper, Section III-A: any A1, A2, t, B, u); see
+        :class:`equilibrium.ConvexProjection`. ``length_scale`` (m) sets the tolerances.
+        """
+        self = cls.__new__(cls)
+        self.stance = None
+        self.friction = FrictionCone()
+        self.box_half_width = float(box_half_width)
+        self.solver = oracle
+        self._setup(float(length_scale))
+        return self
+
+    def _setup(self, length_scale: float) -> None:
+        self.length_scale = length_scale
+        self.exact_height = EDGE_EXACT * length_scale
+        self.width_tolerance = DEGENERATE_WIDTH * length_scale
         self.shape = Shape.UNKNOWN
         self.pair: PolygonPair | None = None
         self.segment: np.ndarray | None = None  # 2×2 endpoints, or 1×2 for a point
@@ -193,6 +223,22 @@ class RegionApproximation:
         self.eta0 = len(self.pair)
         self.alpha0 = self.pair.gap
 
+    def initialize_from(self, support: list[SupportPoint]) -> None:
+        """Start from given extremal points and their directions instead of solving SOCPs.
+
+        The paper's algorithms start from any pair Y_inner ⊆ Y ⊆ Y_outer with every inner
+        vertex on the outer boundary; this builds that pair from points v known to maximise
+        aᵀz over Y in their directions a (e.g. an analytic construction).
+        """
+        if self.shape is not Shape.UNKNOWN:
+            raise ValueError("the approximation is already initialised")
+        self.pair = PolygonPair.from_support_points(support, self.width_tolerance,
+                                                    self.exact_height)
+        self.shape = Shape.POLYGON
+        self.initial_socps = self.socps
+        self.eta0 = len(self.pair)
+        self.alpha0 = self.pair.gap
+
     def _set_empty(self) -> None:
         self.shape = Shape.EMPTY
         self.initial_socps = self.socps
@@ -215,19 +261,21 @@ class RegionApproximation:
             raise SolverError(f"SOCP (7) failed during refinement: {r.status}")
         return pair.split(j, (float(r.point[0]), float(r.point[1])))
 
-    def refine_to(self, eps: float, max_socps: int | None = None) -> bool:
+    def refine_to(self, eps: float, max_socps: int | None = None,
+                  trace: list[float] | None = None) -> bool:
         """PROJECT's loop (Fig. 3): refine the largest outer triangle until the gap ≤ ε.
 
         Uses a max-heap of triangle areas. ``eps = 0`` asks for the exact polygon of a
         polyhedral friction model: it stops when every triangle is closed. Returns whether the
-        criterion was met (``False`` when ``max_socps`` ran out first).
+        criterion was met (``False`` when ``max_socps`` ran out first). With ``trace``, the
+        gap after each iteration is appended to it (Fig. 5 is drawn from it).
         """
         eps = check_eps(eps, allow_zero=True)
         self.initialize()
         pair = self.pair
         if pair is None:
             return True
-        floor = EXACT_AREA_FLOOR * self.stance.length_scale ** 2
+        floor = EXACT_AREA_FLOOR * self.length_scale ** 2
         heap = [(-a, uid) for a, uid in zip(pair.area, pair.uid, strict=True) if a > 0.0]
         heapq.heapify(heap)
         gap = pair.gap
@@ -251,6 +299,8 @@ class RegionApproximation:
                     heapq.heappush(heap, (-pair.area[k], pair.uid[k]))
             if spent % 256 == 0:
                 gap = pair.gap  # resynchronise the running sum
+            if trace is not None:
+                trace.append(gap)
         return True
 
     # ------------------------------------------------------------------ results

@@ -372,3 +372,34 @@ def distance_to_segment(points: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.
     dd = float(d @ d)
     s = np.clip(rel @ d / dd, 0.0, 1.0) if dd > 0 else np.zeros(len(points))
     return np.linalg.norm(rel - s[:, None] * d[None, :], axis=1)
+
+
+def convex_intersection(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Intersection of two convex counter-clockwise polygons (Sutherland–Hodgman clipping of
+    ``a`` by each edge of ``b``, vectorised over ``a``'s vertices)."""
+    out = np.asarray(a, dtype=float).reshape(-1, 2)
+    clip = np.asarray(b, dtype=float).reshape(-1, 2)
+    for i in range(len(clip)):
+        if len(out) == 0:
+            break
+        p, q = clip[i], clip[(i + 1) % len(clip)]
+        side = (q[0] - p[0]) * (out[:, 1] - p[1]) - (q[1] - p[1]) * (out[:, 0] - p[0])
+        nxt, side_n = np.roll(out, -1, axis=0), np.roll(side, -1)
+        keep = side >= 0
+        crosses = keep != (side_n >= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(crosses, side / (side - side_n), 0.0)
+        both = np.empty((2 * len(out), 2))
+        both[0::2] = out
+        both[1::2] = out + t[:, None] * (nxt - out)
+        mask = np.empty(2 * len(out), dtype=bool)
+        mask[0::2] = keep
+        mask[1::2] = crosses
+        out = both[mask]
+    return out
+
+
+def symmetric_difference_area(a: np.ndarray, b: np.ndarray) -> float:
+    """area(a Δ b) (m²) of two convex counter-clockwise polygons."""
+    both = convex_intersection(a, b)
+    return polygon_area(a) + polygon_area(b) - 2.0 * polygon_area(both)

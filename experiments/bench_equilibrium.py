@@ -209,7 +209,7 @@ def bench_queries(stance: Stance, name: str, rng: np.random.Generator, box, kmax
                 best_h: tuple[float, list[dict[str, Any]]] | None = None
                 for _ in range(repeats if (alg, edges) == ("PP", 16) else 1):
                     try:
-                        eq = hpp.HppEquilibrium.from_stance(hpp_stance, edges, alg)  # type: ignore[arg-type]
+                        eq = hpp.HppEquilibrium.from_stance(hpp_stance, edges, alg)
                     except ValueError as exn:
                         log(f"  hpp {alg}/{edges}: {exn}")
                         break
@@ -302,7 +302,8 @@ def report(out: Path, overhead, hits, queries, theorem, hpp_version: str | None,
                          f"{ts['us_per_query'] / pp['us_per_query']:.2f} | "
                          f"{ts['misclassified']} | {pp['misclassified']} |")
     lines += ["", "## Theorem 1: PROJECT iterations against the bound", "",
-              "| stance | ε (m²) | iterations | bound η0(√(cα0/ε)−1) | holds |", "|---|---|---|---|---|"]
+              "| stance | ε (m²) | iterations | bound η0(√(cα0/ε)−1) | holds |",
+              "|---|---|---|---|---|"]
     for r in theorem:
         lines.append(f"| {r['stance']} | {r['eps']:.0e} | {r['iterations']} | {r['bound']:.1f} "
                      f"| {'yes' if r['holds'] else 'NO'} |")

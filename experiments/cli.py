@@ -5,6 +5,7 @@ Subcommands (``stanceplan SUBCOMMAND --help`` for each):
 * ``region STANCE.json [--eps E] [--json OUT] [--plot OUT.png]``: PROJECT (Fig. 3).
 * ``test STANCE.json POINTS.csv [--method test-sample|socp|project] [--eps E]``: membership of
   CM positions, as CSV ``x,y,feasible`` on stdout, a summary on stderr.
+* ``experiment paper [--out DIR] [--quick] [--seed S]``: the paper's figures and theorems.
 
 Bad input prints one line ``error: ...`` on stderr and exits with status 2.
 """
@@ -107,6 +108,19 @@ def build_parser() -> argparse.ArgumentParser:
                       f"{DEFAULT_PROJECT_RELATIVE_EPS:g} × the initial outer area)")
     test.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
                       help="bounding box half-width (m) for unbounded regions")
+    experiment = sub.add_parser("experiment", help="batch experiments",
+                                description="Experiments and benchmarks.")
+    exp_sub = experiment.add_subparsers(dest="experiment", metavar="EXPERIMENT",
+                                        parser_class=_Parser)
+    exp_sub.required = True
+    paper = exp_sub.add_parser("paper", help="reproduce the paper's figures and theorems",
+                               description="Reproduce Figs. 5, 6, 9, 10, 12-13 and Theorems 1-2 "
+                               "of Bretl & Lall (2008): PNG plots, CSV tables and report.md.")
+    paper.add_argument("--out", default="results/paper", help="output folder "
+                       "(default results/paper)")
+    paper.add_argument("--quick", action="store_true",
+                       help="fewer runs and a coarser ε range (under a minute)")
+    paper.add_argument("--seed", type=int, default=2008, help="random seed (default 2008)")
     return parser
 
 
@@ -235,7 +249,23 @@ def _write(path: str, text: str) -> None:
         raise UsageError(f"{path}: cannot write: {exn.strerror or exn}") from None
 
 
-COMMANDS = {"region": cmd_region, "test": cmd_test}
+def cmd_experiment(args: argparse.Namespace) -> int:
+    """``stanceplan experiment ...``."""
+    if args.experiment == "paper":
+        from .paper import run_paper
+
+        out = Path(args.out)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exn:
+            raise UsageError(f"{out}: cannot create folder: {exn.strerror or exn}") from None
+        verdicts = run_paper(out, quick=args.quick, seed=args.seed)
+        print(f"report: {out / 'report.md'} ({verdicts['elapsed_s']:.1f} s)")
+        return 0
+    raise UsageError(f"unknown experiment {args.experiment!r}")  # pragma: no cover
+
+
+COMMANDS = {"region": cmd_region, "test": cmd_test, "experiment": cmd_experiment}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
