@@ -50,8 +50,25 @@ def paper_tripod() -> Stance:
 
 
 def slope_quadruped() -> Stance:
-    """A 30 kg quadruped on a 35° slope, μ = 0.8 (shipped as quadruped_incline_mu08)."""
-    return Stance.load(STANCE_DIR / "quadruped_incline_mu08.json")
+    """A 30 kg quadruped on a rough 35° slope, μ = 0.6 (friction angle 31°).
+
+    On a planar 35° slope such a stance has no equilibrium at all (μ < tan 35°; with μ ≥ tan 35°
+    the region is exactly the support polygon). Rough footholds change that: each foot's
+    normal leans a further 8–15° from the slope's normal, in a different direction, and the
+    feet stand up to 4 cm off the plane. The region is then neither empty nor the polygon.
+    """
+    slope = math.radians(35)
+    normal = np.array([-math.sin(slope), 0.0, math.cos(slope)])
+    up_slope = np.array([math.cos(slope), 0.0, math.sin(slope)])
+    across = np.array([0.0, 1.0, 0.0])
+    feet = [((0.35, 0.2), 0.03, (12, 0)), ((0.35, -0.2), -0.02, (10, 200)),
+            ((-0.35, 0.2), 0.04, (15, 90)), ((-0.35, -0.2), -0.03, (8, 270))]
+    contacts = []
+    for (x, y), dz, (lean, azimuth) in feet:
+        e, a = math.radians(lean), math.radians(azimuth)
+        n = normal * math.cos(e) + math.sin(e) * (math.cos(a) * up_slope + math.sin(a) * across)
+        contacts.append(Contact.make((x, y, math.tan(slope) * x + dz), n, 0.6))
+    return Stance.make(contacts, 30.0)
 
 
 def wall_climber() -> Stance:

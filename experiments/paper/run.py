@@ -75,9 +75,10 @@ def run_paper(out: Path, quick: bool = False, seed: int = 2008,
     start = time.perf_counter()
     verdicts: dict[str, Any] = {"quick": quick, "seed": seed}
     tripod = examples.paper_tripod()
-    tripod.save(out / "paper_tripod.json")
     stances = {"paper_tripod": tripod, "slope_quadruped": examples.slope_quadruped(),
                "wall_climber": examples.wall_climber()}
+    for name, stance in stances.items():
+        stance.save(out / f"{name}.json")
 
     # Figs. 2 and 6 (and beyond the paper: the same for the other two stances).
     fig6: dict[str, Any] = {}
