@@ -1,6 +1,81 @@
-"""Robot models (example-robot-data on Pinocchio), terrain, holds and stance kinematics.
+"""Robots on holds: example-robot-data models on Pinocchio, terrain, scenarios, stance kinematics.
 
-Filled in by the robots issue; depends on :mod:`equilibrium` only.
+``robots.load(name)`` builds a :class:`Robot` (hyq, anymal, solo12, talos, and our own
+free-climbing ``climber``); :mod:`robots.terrain` makes holds and obstacles;
+:mod:`robots.scenario` reads planning problems; :class:`StanceKinematics` is the closure
+constraint of a stance with its Jacobian; :func:`project`, :func:`sample_on_manifold` and
+:func:`reachable_holds` are the planner's building blocks; :class:`CollisionChecker` checks
+self- and terrain collisions. Depends on :mod:`equilibrium` (and Pinocchio).
 """
 
-__all__: list[str] = []
+import logging
+
+from .catalog import CATALOG, RobotSpec
+from .collision import CollisionChecker
+from .exceptions import (
+    InvalidConfiguration,
+    ModelDataError,
+    NoFeasibleConfiguration,
+    RobotError,
+    ScenarioError,
+    UnknownHold,
+    UnknownLimb,
+    UnknownRobot,
+)
+from .feasibility import FeasibilityReport, check, find_start_configuration, region_target
+from .kinematics import (
+    ContactAssignment,
+    ProjectionResult,
+    StanceKinematics,
+    project,
+    sample_on_manifold,
+    with_contact,
+)
+from .reachability import candidate_holds, reachable_holds
+from .robot import Robot, available, load
+from .scenario import Goal, Scenario, available_scenarios, load_scenario, scenario_from_dict
+from .terrain import GENERATORS, Box, Hold, Terrain, chimney, climbing_wall, flat_ground, rough_slope
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = [
+    "CATALOG",
+    "GENERATORS",
+    "Box",
+    "CollisionChecker",
+    "ContactAssignment",
+    "FeasibilityReport",
+    "Goal",
+    "Hold",
+    "InvalidConfiguration",
+    "ModelDataError",
+    "NoFeasibleConfiguration",
+    "ProjectionResult",
+    "Robot",
+    "RobotError",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioError",
+    "StanceKinematics",
+    "Terrain",
+    "UnknownHold",
+    "UnknownLimb",
+    "UnknownRobot",
+    "available",
+    "available_scenarios",
+    "candidate_holds",
+    "check",
+    "chimney",
+    "climbing_wall",
+    "find_start_configuration",
+    "flat_ground",
+    "load",
+    "load_scenario",
+    "project",
+    "reachable_holds",
+    "region_target",
+    "rough_slope",
+    "sample_on_manifold",
+    "scenario_from_dict",
+    "with_contact",
+]

@@ -1,0 +1,71 @@
+"""Errors of the robots package, each carrying what the user has to fix."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class RobotError(Exception):
+    """Base class of every error raised by :mod:`robots`."""
+
+
+class UnknownRobot(RobotError, KeyError):
+    """No robot of that name; ``available`` lists the names that exist."""
+
+    def __init__(self, name: str, available: Iterable[str]):
+        self.name = name
+        self.available = sorted(available)
+        super().__init__(f"unknown robot {name!r}; available: {', '.join(self.available)}")
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class UnknownLimb(RobotError, KeyError):
+    """No limb of that name on this robot."""
+
+    def __init__(self, robot: str, limb: str, available: Iterable[str]):
+        self.robot, self.limb, self.available = robot, limb, sorted(available)
+        super().__init__(f"robot {robot!r} has no limb {limb!r}; limbs: "
+                         f"{', '.join(self.available)}")
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class UnknownHold(RobotError, IndexError):
+    """No hold with that index (or name) in the terrain."""
+
+    def __init__(self, hold: object, count: int):
+        self.hold, self.count = hold, count
+        super().__init__(f"no hold {hold!r}: the terrain has {count} holds "
+                         f"(indices 0..{count - 1})")
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class ModelDataError(RobotError, FileNotFoundError):
+    """The robot description files (example-robot-data, our URDFs) cannot be found or read."""
+
+
+class ScenarioError(RobotError, ValueError):
+    """A scenario file is malformed: names the file and the field."""
+
+    def __init__(self, message: str, *, path: str | None = None, field: str | None = None):
+        self.path, self.field = path, field
+        where = f"{path}: " if path else ""
+        what = f"{field}: " if field else ""
+        super().__init__(f"{where}{what}{message}")
+
+
+class NoFeasibleConfiguration(RobotError, RuntimeError):
+    """No configuration satisfying a stance's constraints was found (says which failed)."""
+
+    def __init__(self, message: str, *, reason: str = ""):
+        self.reason = reason
+        super().__init__(message)
+
+
+class InvalidConfiguration(RobotError, ValueError):
+    """A configuration vector has the wrong size or non-finite entries."""

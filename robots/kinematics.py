@@ -1,0 +1,247 @@
+"""Stance kinematics: the closure constraint, its Jacobian, projection and sampling.
+
+A stance holds some limbs on holds. Its *closure constraint* in the planner's coordinates
+x = (p, r, joints) is F(x) = [ee_i(q(x)) − hold_i]_i = 0, one 3-vector per contact. Its Jacobian
+is Pinocchio's frame Jacobian (world-aligned, linear rows) times dv/dx, where for the free
+flyer v_lin = Rᵀ ṗ and ω = J_r(r) ṙ (J_r: right Jacobian of SO(3)'s exponential).
+:func:`project` puts any x on the stance manifold {F = 0} by damped Newton steps, respecting
+joint limits, optionally pulling the CM's horizontal position towards a target (the planner
+uses it to sample transitions inside the support region).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from equilibrium import Stance
+
+from .exceptions import UnknownLimb
+from .robot import Robot
+from .terrain import Hold, Terrain
+
+PROJECTION_TOLERANCE: float = 1e-6
+"""Largest contact error (m, any coordinate) for a configuration to be on a stance manifold."""
+
+PROJECTION_MAX_ITERATIONS: int = 60
+"""Damped-Newton iterations of :func:`project` before it gives up."""
+
+DAMPING: float = 1e-6
+"""Levenberg–Marquardt damping λ² (m²) of the Newton steps."""
+
+COM_TOLERANCE: float = 1e-3
+"""Distance (m) at which the CM task of :func:`project` counts as reached."""
+
+MAX_STEP: float = 0.3
+"""Largest change of any coordinate in one Newton step (m or rad)."""
+
+
+@dataclass(frozen=True)
+class ContactAssignment:
+    """One contact of a stance: a limb on a hold (index into the terrain's holds)."""
+
+    limb: str
+    hold: int
+
+
+def as_assignments(contacts: Mapping[str, int] | Sequence[tuple[str, int]]
+                   | Sequence[ContactAssignment]) -> tuple[ContactAssignment, ...]:
+    """Normalise {limb: hold} / [(limb, hold)] / [ContactAssignment] (sorted by limb)."""
+    if isinstance(contacts, Mapping):
+        items = [ContactAssignment(k, int(v)) for k, v in contacts.items()]
+    else:
+        items = [c if isinstance(c, ContactAssignment) else ContactAssignment(c[0], int(c[1]))
+                 for c in contacts]
+    limbs = [c.limb for c in items]
+    if len(set(limbs)) != len(limbs):
+        raise ValueError(f"a limb appears twice in a stance: {limbs}")
+    return tuple(sorted(items, key=lambda c: c.limb))
+
+
+class StanceKinematics:
+    """Closure constraint of a stance and the equilibrium model at its holds.
+
+    Args:
+        robot: the robot.
+        terrain: the holds.
+        contacts: limb → hold index.
+    """
+
+    def __init__(self, robot: Robot, terrain: Terrain,
+                 contacts: Mapping[str, int] | Sequence[tuple[str, int]]):
+        self.robot = robot
+        self.terrain = terrain
+        self.contacts = as_assignments(contacts)
+        self.frames = [robot.limb_frame(c.limb) for c in self.contacts]
+        self.holds: list[Hold] = [terrain.hold(c.hold) for c in self.contacts]
+        self.targets = np.array([h.position for h in self.holds]).reshape(-1, 3)
+        self._data = robot.model.createData()
+
+    @property
+    def codimension(self) -> int:
+        """Number of scalar constraints (3 per contact)."""
+        return 3 * len(self.contacts)
+
+    def equilibrium_stance(self) -> Stance:
+        """The :class:`equilibrium.Stance` of these holds for this robot's mass."""
+        return Stance.make([h.contact() for h in self.holds], self.robot.mass)
+
+    # ------------------------------------------------------------------ constraint
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """F(x): end-effector positions minus hold positions (m), stacked."""
+        q = self.robot.to_q(x)
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, q)
+        out = np.empty(self.codimension)
+        for i, f in enumerate(self.frames):
+            out[3 * i:3 * i + 3] = data.oMf[f].translation - self.targets[i]
+        return out
+
+    def tangent_map(self, x: np.ndarray) -> np.ndarray:
+        """dv/dx (nv × n): Pinocchio velocity per planner-coordinate rate."""
+        robot = self.robot
+        n = robot.n_coordinates
+        T = np.zeros((robot.model.nv, n))
+        R = pin.exp3(np.asarray(x[3:6]))
+        T[0:3, 0:3] = R.T
+        T[3:6, 3:6] = pin.Jexp3(np.asarray(x[3:6]))
+        T[6:, 6:] = np.eye(n - 6)
+        return T
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """dF/dx (3k × n), analytic."""
+        q = self.robot.to_q(x)
+        model, data = self.robot.model, self._data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J = np.empty((self.codimension, model.nv))
+        for i, f in enumerate(self.frames):
+            J[3 * i:3 * i + 3] = pin.getFrameJacobian(model, data, f,
+                                                      pin.LOCAL_WORLD_ALIGNED)[:3]
+        return J @ self.tangent_map(x)
+
+    def com_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """d(CM)/dx (3 × n)."""
+        q = self.robot.to_q(x)
+        Jc = pin.jacobianCenterOfMass(self.robot.model, self._data, q)
+        return Jc @ self.tangent_map(x)
+
+    def com(self, x: np.ndarray) -> np.ndarray:
+        """CM (m) at planner coordinates x."""
+        return pin.centerOfMass(self.robot.model, self._data, self.robot.to_q(x)).copy()
+
+
+@dataclass
+class ProjectionResult:
+    """Outcome of :func:`project`: ``success``, the coordinates, iterations, final error (m)."""
+
+    success: bool
+    x: np.ndarray
+    iterations: int
+    error: float
+
+    @property
+    def q(self) -> np.ndarray:
+        """Not stored: use ``robot.to_q(result.x)``."""
+        raise AttributeError("use robot.to_q(result.x)")
+
+
+def clamp_joints(robot: Robot, x: np.ndarray) -> np.ndarray:
+    """x with its joint coordinates clipped to the limits."""
+    x = x.copy()
+    np.clip(x[6:], robot.lower, robot.upper, out=x[6:])
+    return x
+
+
+def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | None = None,
+            com_weight: float = 0.3, posture: np.ndarray | None = None,
+            posture_gain: float = 0.0, tolerance: float = PROJECTION_TOLERANCE,
+            max_iterations: int = PROJECTION_MAX_ITERATIONS) -> ProjectionResult:
+    """Damped Newton projection of x0 onto the stance manifold, within joint limits.
+
+    Args:
+        kin: the stance.
+        x0: starting coordinates.
+        com_target: optional horizontal CM target (m): a secondary task, solved in the null
+            space of the contacts, that pulls the CM towards it.
+        com_weight: fraction of the CM error corrected per iteration.
+        posture, posture_gain: optional null-space pull towards a posture (planner coords).
+        tolerance: success when every contact coordinate is within it (m).
+        max_iterations: iteration limit.
+    """
+    robot = kin.robot
+    x = clamp_joints(robot, np.asarray(x0, dtype=float))
+    err = math.inf
+    for it in range(max_iterations + 1):
+        e = kin.residual(x)
+        err = float(np.max(np.abs(e))) if e.size else 0.0
+        com_done = com_target is None or np.linalg.norm(
+            kin.com(x)[:2] - com_target) < COM_TOLERANCE
+        if err <= tolerance and com_done:
+            return ProjectionResult(True, x, it, err)
+        if it == max_iterations:
+            break
+        J = kin.jacobian(x)
+        JJt = J @ J.T + DAMPING * np.eye(len(e))
+        step = -J.T @ np.linalg.solve(JJt, e)
+        if com_target is not None or (posture is not None and posture_gain > 0):
+            # Null-space projector of the contact task.
+            N = np.eye(len(x)) - J.T @ np.linalg.solve(JJt, J)
+            if com_target is not None:
+                Jc = kin.com_jacobian(x)[:2] @ N
+                ec = kin.com(x)[:2] - com_target
+                step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
+                                                     com_weight * ec))
+            if posture is not None and posture_gain > 0:
+                step += posture_gain * (N @ (posture - x))
+        biggest = float(np.max(np.abs(step)))
+        if biggest > MAX_STEP:
+            step *= MAX_STEP / biggest
+        x = clamp_joints(robot, x + step)
+    if com_target is not None or posture is not None:
+        # The secondary tasks may keep the contacts from converging: polish closure alone.
+        polished = project(kin, x, tolerance=tolerance, max_iterations=max_iterations)
+        polished.iterations += max_iterations
+        return polished
+    return ProjectionResult(False, x, max_iterations, err)
+
+
+def limb_contacts(kin: StanceKinematics) -> dict[str, int]:
+    """limb → hold of a stance."""
+    return {c.limb: c.hold for c in kin.contacts}
+
+
+def with_contact(robot: Robot, terrain: Terrain, contacts: Mapping[str, int], limb: str,
+                 hold: int) -> StanceKinematics:
+    """The stance with ``limb`` moved to (or added on) ``hold``."""
+    if limb not in robot.limbs:
+        raise UnknownLimb(robot.name, limb, robot.limbs)
+    new = dict(contacts)
+    new[limb] = hold
+    return StanceKinematics(robot, terrain, new)
+
+
+def sample_on_manifold(kin: StanceKinematics, rng: np.random.Generator, x_nominal: np.ndarray,
+                       *, base_spread: float = 0.1, rotation_spread: float = 0.3,
+                       attempts: int = 20) -> ProjectionResult:
+    """A random configuration on the stance manifold near ``x_nominal``.
+
+    Base position and rotation are perturbed (``base_spread`` m, ``rotation_spread`` rad,
+    normal), joints drawn uniformly within their limits, then projected. Returns the first
+    successful projection, or the last failure after ``attempts``.
+    """
+    robot = kin.robot
+    result = ProjectionResult(False, x_nominal.copy(), 0, math.inf)
+    for _ in range(attempts):
+        x = x_nominal.copy()
+        x[:3] += rng.normal(0.0, base_spread, 3)
+        x[3:6] += rng.normal(0.0, rotation_spread, 3)
+        x[6:] = rng.uniform(robot.lower, robot.upper)
+        result = project(kin, x)
+        if result.success:
+            return result
+    return result

@@ -1,0 +1,196 @@
+"""A robot model built with Pinocchio: model, data, geometry, limbs, limits, mass, posture.
+
+Configurations q are Pinocchio's (floating base: position, quaternion x y z w, joints). The
+planner works in minimal coordinates x = (base position p, base rotation vector r, joints),
+with q = (p, quat(exp(r)), joints); :meth:`Robot.to_q` and :meth:`Robot.to_x` convert.
+"""
+
+from __future__ import annotations
+
+import logging
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+from .catalog import CATALOG, RobotSpec
+from .exceptions import InvalidConfiguration, ModelDataError, UnknownLimb, UnknownRobot
+
+log = logging.getLogger(__name__)
+
+
+class Robot:
+    """One robot: Pinocchio model and data, collision and visual models, limbs.
+
+    Attributes:
+        spec: where the model came from.
+        model, data: Pinocchio model and its data.
+        collision_model, visual_model: Pinocchio geometry models.
+        limbs: limb name → end-effector frame name.
+        limb_frames: limb name → frame id.
+        mass: total mass (kg).
+        q_ref: reference standing configuration (SRDF posture, or neutral).
+        lower, upper: joint position limits of the actuated joints (rad), in model order.
+    """
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        urdf = spec.urdf_path()
+        if not urdf.is_file():
+            raise ModelDataError(f"{spec.name}: URDF not found at {urdf}")
+        try:
+            self.model, self.collision_model, self.visual_model = pin.buildModelsFromUrdf(
+                str(urdf), package_dirs=spec.package_dirs(), root_joint=pin.JointModelFreeFlyer())
+        except (RuntimeError, ValueError) as exn:
+            raise ModelDataError(f"{spec.name}: cannot build from {urdf}: {exn}") from exn
+        if self.model.nq != self.model.nv + 1:
+            raise ModelDataError(f"{spec.name}: only revolute/prismatic joints are supported")
+        self.data = self.model.createData()
+        self.limbs = dict(spec.limbs)
+        self.limb_frames: dict[str, int] = {}
+        for limb, frame in self.limbs.items():
+            if not self.model.existFrame(frame):
+                raise ModelDataError(f"{spec.name}: limb {limb}: no frame {frame!r}")
+            self.limb_frames[limb] = self.model.getFrameId(frame)
+        srdf = spec.srdf_path()
+        self.q_ref = pin.neutral(self.model)
+        if srdf is not None and srdf.is_file():
+            pin.loadReferenceConfigurations(self.model, str(srdf))
+            if spec.reference and spec.reference in self.model.referenceConfigurations:
+                self.q_ref = self.model.referenceConfigurations[spec.reference].copy()
+        self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
+        self.lower = self.model.lowerPositionLimit[7:].copy()
+        self.upper = self.model.upperPositionLimit[7:].copy()
+        self.collision_model.addAllCollisionPairs()
+        if srdf is not None and srdf.is_file():
+            pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+        self._drop_pairs_in_contact_at_reference()
+
+    def _drop_pairs_in_contact_at_reference(self) -> None:
+        """Remove self-collision pairs that touch in the reference posture (mesh overlaps of
+        neighbouring links that the SRDF does not list); logged."""
+        data = pin.GeometryData(self.collision_model)
+        pin.computeCollisions(self.model, self.data, self.collision_model, data, self.q_ref, False)
+        gm = self.collision_model
+        drop = [k for k, r in enumerate(data.collisionResults) if r.isCollision()]
+        for k in reversed(drop):
+            pair = gm.collisionPairs[k]
+            log.info("%s: pair %s-%s collides at the reference posture; ignored", self.name,
+                     gm.geometryObjects[pair.first].name, gm.geometryObjects[pair.second].name)
+            gm.removeCollisionPair(pair)
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return self.spec.name
+
+    @property
+    def n_joints(self) -> int:
+        """Number of actuated joint coordinates."""
+        return self.model.nq - 7
+
+    @property
+    def n_coordinates(self) -> int:
+        """Dimension of the planner's coordinates x (6 + joints)."""
+        return 6 + self.n_joints
+
+    def limb_frame(self, limb: str) -> int:
+        """Frame id of a limb's end-effector (:class:`UnknownLimb` if none)."""
+        try:
+            return self.limb_frames[limb]
+        except KeyError:
+            raise UnknownLimb(self.name, limb, self.limbs) from None
+
+    @cached_property
+    def limb_roots(self) -> dict[str, int]:
+        """Limb → id of the first joint of its chain (its hip or shoulder)."""
+        roots = {}
+        for limb, fid in self.limb_frames.items():
+            j = self.model.frames[fid].parentJoint
+            chain = []
+            while j > 1:  # joint 1 is the free-flyer
+                chain.append(j)
+                j = self.model.parents[j]
+            roots[limb] = chain[-1] if chain else 1
+        return roots
+
+    @cached_property
+    def limb_reach(self) -> dict[str, float]:
+        """Upper bound (m) on the distance from a limb's root joint to its end-effector:
+        the sum of the joint-to-joint distances along the chain."""
+        reach = {}
+        for limb, fid in self.limb_frames.items():
+            total = float(np.linalg.norm(self.model.frames[fid].placement.translation))
+            j = self.model.frames[fid].parentJoint
+            while j > self.limb_roots[limb]:
+                total += float(np.linalg.norm(self.model.jointPlacements[j].translation))
+                j = self.model.parents[j]
+            reach[limb] = total
+        return reach
+
+    # ------------------------------------------------------------------ coordinates
+    def check_q(self, q: np.ndarray) -> np.ndarray:
+        """Validate a configuration (size nq, finite)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.model.nq,) or not np.all(np.isfinite(q)):
+            raise InvalidConfiguration(f"{self.name}: a configuration has {self.model.nq} "
+                                       f"finite entries, got shape {q.shape}")
+        return q
+
+    def to_q(self, x: np.ndarray) -> np.ndarray:
+        """Planner coordinates x = (p, r, joints) → Pinocchio configuration q."""
+        q = np.empty(self.model.nq)
+        q[:3] = x[:3]
+        q[3:7] = pin.Quaternion(pin.exp3(np.asarray(x[3:6]))).coeffs()
+        q[7:] = x[6:]
+        return q
+
+    def to_x(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration q → planner coordinates x (rotation vector |r| ≤ π)."""
+        x = np.empty(self.n_coordinates)
+        x[:3] = q[:3]
+        quat = pin.Quaternion(np.asarray(q[3:7], dtype=float))
+        quat.normalize()
+        x[3:6] = pin.log3(quat.toRotationMatrix())
+        x[6:] = q[7:]
+        return x
+
+    # ------------------------------------------------------------------ kinematics
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """Centre of mass (m), world frame."""
+        return pin.centerOfMass(self.model, self.data, q).copy()
+
+    def limb_positions(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """World positions (m) of every limb's end-effector."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return {limb: self.data.oMf[f].translation.copy() for limb, f in self.limb_frames.items()}
+
+    def within_limits(self, q: np.ndarray, tolerance: float = 1e-9) -> bool:
+        """Whether the actuated joints are within their position limits."""
+        j = q[7:]
+        return bool(np.all(j >= self.lower - tolerance) and np.all(j <= self.upper + tolerance))
+
+    def __repr__(self) -> str:
+        return (f"Robot({self.name!r}, {self.n_joints} joints, {self.mass:.2f} kg, "
+                f"limbs={list(self.limbs)})")
+
+
+_CACHE: dict[str, Robot] = {}
+
+
+def available() -> list[str]:
+    """Names :func:`load` accepts."""
+    return sorted(CATALOG)
+
+
+def load(name: str, *, fresh: bool = False) -> Robot:
+    """The robot called ``name`` (one model per process unless ``fresh``)."""
+    if name not in CATALOG:
+        raise UnknownRobot(name, CATALOG)
+    if fresh or name not in _CACHE:
+        robot = Robot(CATALOG[name])
+        if fresh:
+            return robot
+        _CACHE[name] = robot
+    return _CACHE[name]

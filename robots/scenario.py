@@ -1,0 +1,279 @@
+"""Scenarios: a robot, a terrain, a start stance and a goal, read from TOML or JSON files.
+
+Format (TOML shown; JSON has the same structure)::
+
+    name = "climber-wall"
+    description = "..."            # optional
+    robot = "climber"              # a name robots.load takes
+
+    [terrain]
+    generator = "climbing_wall"    # optional: climbing_wall, rough_slope, chimney, flat_ground
+    seed = 3                       # generator seed (default 0)
+    options = { steepness_deg = 80.0 }   # generator keyword arguments (optional)
+    holds = [ {position = [x, y, z], normal = [nx, ny, nz], friction = 0.8,
+               max_normal_force = 100.0, name = "extra"} ]          # optional, appended
+    boxes = [ {center = [x, y, z], size = [sx, sy, sz], rotation = [rx, ry, rz]} ]
+
+    [start]
+    stance = { fl = 13, fr = "h2_3" }  # limb = hold index or hold name
+    base_position = [0.3, 0.0, 0.6]    # initial guess of the base position (m)
+    base_rotation = [0.0, 1.4, 0.0]    # initial guess, rotation vector (rad)
+
+    [goal]                             # one of:
+    limb = "fl"                        #   a limb on a hold ...
+    hold = 40
+    cm_min = [-inf, -inf, 1.2]         #   ... or the CM inside a box (m); either bound optional
+    cm_max = [inf, inf, inf]
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import ScenarioError, UnknownHold, UnknownLimb, UnknownRobot
+from .robot import Robot, load
+from .terrain import GENERATORS, Box, Hold, Terrain
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+"""Folder of the shipped scenarios (``NAME.toml``)."""
+
+_TOP = {"name", "description", "robot", "terrain", "start", "goal"}
+_TERRAIN = {"generator", "seed", "options", "holds", "boxes"}
+_HOLD = {"position", "normal", "friction", "max_normal_force", "name"}
+_BOX = {"center", "size", "rotation", "name"}
+_START = {"stance", "base_position", "base_rotation"}
+_GOAL = {"limb", "hold", "cm_min", "cm_max"}
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A limb on a hold, or the CM in an axis-aligned box (bounds may be infinite)."""
+
+    limb: str | None = None
+    hold: int | None = None
+    cm_min: tuple[float, float, float] = (-math.inf, -math.inf, -math.inf)
+    cm_max: tuple[float, float, float] = (math.inf, math.inf, math.inf)
+
+    @property
+    def kind(self) -> str:
+        """``"hold"`` or ``"cm"``."""
+        return "hold" if self.limb is not None else "cm"
+
+    def reached_by_cm(self, com: np.ndarray) -> bool:
+        """Whether a CM position (m) lies in the goal box."""
+        return bool(np.all(com >= np.array(self.cm_min)) and np.all(com <= np.array(self.cm_max)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        if self.kind == "hold":
+            return {"limb": self.limb, "hold": self.hold}
+        return {"cm_min": list(self.cm_min), "cm_max": list(self.cm_max)}
+
+
+@dataclass
+class Scenario:
+    """A planning problem: robot, terrain, start stance, goal."""
+
+    name: str
+    robot_name: str
+    terrain: Terrain
+    start_stance: dict[str, int]
+    goal: Goal
+    base_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    base_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    description: str = ""
+    source: str | None = None
+
+    def robot(self) -> Robot:
+        """The scenario's robot (loaded once per process)."""
+        return load(self.robot_name)
+
+    def initial_guess(self) -> np.ndarray:
+        """Planner coordinates from the start guess and the reference joint posture."""
+        robot = self.robot()
+        x = robot.to_x(robot.q_ref)
+        x[:3] = self.base_position
+        x[3:6] = self.base_rotation
+        return x
+
+
+def _fail(msg: str, path: str | None, fld: str | None = None) -> ScenarioError:
+    return ScenarioError(msg, path=path, field=fld)
+
+
+def _check_keys(data: Any, allowed: set[str], where: str, path: str | None) -> dict:
+    if not isinstance(data, dict):
+        raise _fail("must be a table/object", path, where or None)
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        prefix = f"{where}." if where else ""
+        raise _fail(f"unknown field (expected one of {sorted(allowed)})", path,
+                    f"{prefix}{unknown[0]}")
+    return data
+
+
+def _vector(value: Any, fld: str, path: str | None, allow_inf: bool = False) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise _fail(f"must be 3 numbers, got {value!r}", path, fld) from None
+    if arr.shape != (3,) or (np.any(np.isnan(arr)) or (not allow_inf and
+                                                        not np.all(np.isfinite(arr)))):
+        raise _fail(f"must be 3 finite numbers, got {value!r}", path, fld)
+    return arr
+
+
+def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int:
+    if isinstance(value, str):
+        for i, h in enumerate(terrain.holds):
+            if h.name == value:
+                return i
+        raise _fail(f"no hold named {value!r}", path, fld)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _fail(f"must be a hold index or name, got {value!r}", path, fld)
+    try:
+        terrain.hold(value)
+    except UnknownHold as exn:
+        raise _fail(str(exn), path, fld) from None
+    return value
+
+
+def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
+    """Build and validate a scenario from its plain-data form."""
+    path = source
+    data = _check_keys(data, _TOP, "", path)
+    for key in ("name", "robot", "terrain", "start", "goal"):
+        if key not in data:
+            raise _fail("missing field", path, key)
+    robot_name = data["robot"]
+    try:
+        robot = load(robot_name) if isinstance(robot_name, str) else None
+    except UnknownRobot as exn:
+        raise _fail(str(exn), path, "robot") from None
+    if robot is None:
+        raise _fail(f"must be a robot name, got {robot_name!r}", path, "robot")
+    terrain = _terrain(data["terrain"], path)
+    start = _check_keys(data["start"], _START, "start", path)
+    if "stance" not in start:
+        raise _fail("missing field", path, "start.stance")
+    stance_raw = _check_keys(start["stance"], set(robot.limbs), "start.stance", path)
+    if not stance_raw:
+        raise _fail("a start stance needs at least one contact", path, "start.stance")
+    stance = {limb: _hold_index(v, terrain, f"start.stance.{limb}", path)
+              for limb, v in stance_raw.items()}
+    if len(set(stance.values())) != len(stance):
+        raise _fail("two limbs on the same hold", path, "start.stance")
+    goal_raw = _check_keys(data["goal"], _GOAL, "goal", path)
+    if "limb" in goal_raw or "hold" in goal_raw:
+        if "limb" not in goal_raw or "hold" not in goal_raw:
+            raise _fail("a hold goal needs both 'limb' and 'hold'", path, "goal")
+        if goal_raw["limb"] not in robot.limbs:
+            raise _fail(str(UnknownLimb(robot.name, str(goal_raw["limb"]), robot.limbs)), path,
+                        "goal.limb")
+        goal = Goal(limb=goal_raw["limb"],
+                    hold=_hold_index(goal_raw["hold"], terrain, "goal.hold", path))
+    elif "cm_min" in goal_raw or "cm_max" in goal_raw:
+        lo = _vector(goal_raw.get("cm_min", [-math.inf] * 3), "goal.cm_min", path, True)
+        hi = _vector(goal_raw.get("cm_max", [math.inf] * 3), "goal.cm_max", path, True)
+        if np.any(lo > hi):
+            raise _fail("cm_min must not exceed cm_max", path, "goal")
+        goal = Goal(cm_min=tuple(lo.tolist()), cm_max=tuple(hi.tolist()))  # type: ignore[arg-type]
+    else:
+        raise _fail("needs 'limb' and 'hold', or 'cm_min'/'cm_max'", path, "goal")
+    name = data["name"]
+    if not isinstance(name, str) or not name:
+        raise _fail("must be a non-empty string", path, "name")
+    return Scenario(
+        name=name, robot_name=robot.name, terrain=terrain, start_stance=stance, goal=goal,
+        base_position=_vector(start.get("base_position", [0, 0, 0]), "start.base_position",
+                              path),
+        base_rotation=_vector(start.get("base_rotation", [0, 0, 0]), "start.base_rotation",
+                              path),
+        description=str(data.get("description", "")), source=source)
+
+
+def _terrain(raw: Any, path: str | None) -> Terrain:
+    raw = _check_keys(raw, _TERRAIN, "terrain", path)
+    holds: list[Hold] = []
+    boxes: list[Box] = []
+    if "generator" in raw:
+        gen = raw["generator"]
+        if gen not in GENERATORS:
+            raise _fail(f"unknown generator {gen!r}; available: {', '.join(sorted(GENERATORS))}",
+                        path, "terrain.generator")
+        seed = raw.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise _fail(f"must be an integer, got {seed!r}", path, "terrain.seed")
+        options = raw.get("options", {})
+        if not isinstance(options, dict):
+            raise _fail("must be a table", path, "terrain.options")
+        try:
+            t = GENERATORS[gen](seed, **options)
+        except TypeError as exn:
+            raise _fail(f"bad generator option: {exn}", path, "terrain.options") from None
+        except ValueError as exn:
+            raise _fail(str(exn), path, "terrain.options") from None
+        holds += t.holds
+        boxes += t.boxes
+    for i, h in enumerate(raw.get("holds", [])):
+        h = _check_keys(h, _HOLD, f"terrain.holds[{i}]", path)
+        for key in ("position", "normal", "friction"):
+            if key not in h:
+                raise _fail("missing field", path, f"terrain.holds[{i}].{key}")
+        try:
+            holds.append(Hold(tuple(_vector(h["position"], f"terrain.holds[{i}].position",
+                                            path)),
+                              tuple(_vector(h["normal"], f"terrain.holds[{i}].normal", path)),
+                              h["friction"], h.get("max_normal_force"), str(h.get("name", ""))))
+        except ValueError as exn:
+            if isinstance(exn, ScenarioError):
+                raise
+            raise _fail(str(exn), path, f"terrain.holds[{i}]") from None
+    for i, b in enumerate(raw.get("boxes", [])):
+        b = _check_keys(b, _BOX, f"terrain.boxes[{i}]", path)
+        for key in ("center", "size"):
+            if key not in b:
+                raise _fail("missing field", path, f"terrain.boxes[{i}].{key}")
+        try:
+            boxes.append(Box(tuple(b["center"]), tuple(b["size"]),
+                             tuple(b.get("rotation", (0.0, 0.0, 0.0))), str(b.get("name", "box"))))
+        except (ValueError, TypeError) as exn:
+            raise _fail(str(exn), path, f"terrain.boxes[{i}]") from None
+    if not holds:
+        raise _fail("the terrain has no holds", path, "terrain")
+    return Terrain(tuple(holds), tuple(boxes))
+
+
+def available_scenarios() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name, or a scenario file (``.toml`` or ``.json``)."""
+    text = str(name_or_path)
+    path = Path(text)
+    if not path.exists() and (SCENARIO_DIR / f"{text}.toml").exists():
+        path = SCENARIO_DIR / f"{text}.toml"
+    if not path.exists():
+        raise ScenarioError(f"no scenario {text!r}: not a file, and not one of "
+                            f"{', '.join(available_scenarios())}")
+    try:
+        raw = path.read_bytes()
+    except OSError as exn:
+        raise ScenarioError(f"cannot read: {exn.strerror or exn}", path=str(path)) from None
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(raw)
+        else:
+            data = tomllib.loads(raw.decode())
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exn:
+        raise ScenarioError(f"malformed file: {exn}", path=str(path)) from None
+    return scenario_from_dict(data, str(path))
