@@ -21,12 +21,13 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check equilibrium experiments tests
+	$(BIN)/ruff check equilibrium robots planner experiments tests
 	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[dev,bench]'
 	$(BIN)/python -m experiments.bench_equilibrium --out results/bench
+	$(BIN)/python -m experiments.bench_robots --out results/bench
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -34,7 +34,16 @@ from .kinematics import (
 from .reachability import candidate_holds, reachable_holds
 from .robot import Robot, available, load
 from .scenario import Goal, Scenario, available_scenarios, load_scenario, scenario_from_dict
-from .terrain import GENERATORS, Box, Hold, Terrain, chimney, climbing_wall, flat_ground, rough_slope
+from .terrain import (
+    GENERATORS,
+    Box,
+    Hold,
+    Terrain,
+    chimney,
+    climbing_wall,
+    flat_ground,
+    rough_slope,
+)
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 

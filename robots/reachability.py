@@ -30,7 +30,7 @@ def reachable_holds(robot: Robot, terrain: Terrain, contacts: dict[str, int], q:
     moved) confirms, from q.
     """
     others = {k: v for k, v in contacts.items() if k != limb}
-    used = set(others.values())
+    used = set(contacts.values())  # other limbs' holds, and this limb's current one
     out = []
     for h in candidate_holds(robot, terrain, q, limb, used)[:max_candidates]:
         kin: StanceKinematics = with_contact(robot, terrain, others, limb, h)

@@ -184,7 +184,8 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
         hi = _vector(goal_raw.get("cm_max", [math.inf] * 3), "goal.cm_max", path, True)
         if np.any(lo > hi):
             raise _fail("cm_min must not exceed cm_max", path, "goal")
-        goal = Goal(cm_min=tuple(lo.tolist()), cm_max=tuple(hi.tolist()))  # type: ignore[arg-type]
+        goal = Goal(cm_min=(float(lo[0]), float(lo[1]), float(lo[2])),
+                    cm_max=(float(hi[0]), float(hi[1]), float(hi[2])))
     else:
         raise _fail("needs 'limb' and 'hold', or 'cm_min'/'cm_max'", path, "goal")
     name = data["name"]
@@ -215,7 +216,7 @@ def _terrain(raw: Any, path: str | None) -> Terrain:
         if not isinstance(options, dict):
             raise _fail("must be a table", path, "terrain.options")
         try:
-            t = GENERATORS[gen](seed, **options)
+            t = GENERATORS[gen](seed, **options)  # type: ignore[operator]
         except TypeError as exn:
             raise _fail(f"bad generator option: {exn}", path, "terrain.options") from None
         except ValueError as exn:
@@ -270,10 +271,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except OSError as exn:
         raise ScenarioError(f"cannot read: {exn.strerror or exn}", path=str(path)) from None
     try:
-        if path.suffix.lower() == ".json":
-            data = json.loads(raw)
-        else:
-            data = tomllib.loads(raw.decode())
+        data = json.loads(raw) if path.suffix.lower() == ".json" else tomllib.loads(raw.decode())
     except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exn:
         raise ScenarioError(f"malformed file: {exn}", path=str(path)) from None
     return scenario_from_dict(data, str(path))

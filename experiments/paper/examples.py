@@ -67,7 +67,7 @@ def slope_quadruped() -> Stance:
     for (x, y), dz, (lean, azimuth) in feet:
         e, a = math.radians(lean), math.radians(azimuth)
         n = normal * math.cos(e) + math.sin(e) * (math.cos(a) * up_slope + math.sin(a) * across)
-        contacts.append(Contact.make((x, y, math.tan(slope) * x + dz), n, 0.6))
+        contacts.append(Contact.make((x, y, math.tan(slope) * x + dz), n.tolist(), 0.6))
     return Stance.make(contacts, 30.0)
 
 

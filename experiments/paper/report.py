@@ -161,7 +161,8 @@ def write_report(
         f"iterations/bound ratio {t2['worst_ratio']:.3f}: {_yes(t2['holds'])}.",
         "",
     ]
-    L += ["## Beyond the paper — a quadruped on a rough 35° slope and a climber on a steep wall", ""]
+    L += ["## Beyond the paper — a quadruped on a rough 35° slope and a climber on a steep "
+          "wall", ""]
     for name in ("slope_quadruped", "wall_climber"):
         g = v["fig9"][name]
         L += [

@@ -9,6 +9,7 @@ regenerate the two files next to it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -92,7 +93,7 @@ def srdf() -> str:
     out.append('  </group_state>')
     for limb, _ in LIMBS:
         chain = ["base_link"] + [f"{limb}_{s[0]}" for s in SEGMENTS] + [f"{limb}_foot"]
-        for a, b in zip(chain, chain[1:], strict=False):
+        for a, b in itertools.pairwise(chain):
             out.append(f'  <disable_collisions link1="{a}" link2="{b}" reason="Adjacent"/>')
         out.append(f'  <disable_collisions link1="base_link" link2="{limb}_femur" '
                    'reason="Adjacent"/>')

@@ -1,0 +1,118 @@
+"""Stance kinematics: Jacobians by finite differences, projection, sampling, reachability."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robots import (
+    StanceKinematics,
+    candidate_holds,
+    flat_ground,
+    load,
+    load_scenario,
+    project,
+    reachable_holds,
+    sample_on_manifold,
+)
+from robots.kinematics import PROJECTION_TOLERANCE
+
+
+def nearest_holds(robot, terrain, q, limbs):
+    H = np.array([h.position for h in terrain.holds])
+    pos = robot.limb_positions(q)
+    return {limb: int(np.argmin(np.linalg.norm(H - pos[limb], axis=1))) for limb in limbs}
+
+
+def stance_on_flat_ground(name, n_contacts):
+    robot = load(name)
+    terrain = flat_ground(0, spacing=0.1)
+    q = robot.q_ref.copy()
+    feet = [limb for limb in robot.limbs if "hand" not in limb]
+    q[2] -= min(robot.limb_positions(q)[limb][2] for limb in feet)
+    return robot, terrain, q, nearest_holds(robot, terrain, q, feet[:n_contacts])
+
+
+@pytest.mark.parametrize("name", ["climber", "hyq", "anymal", "solo12", "talos"])
+def test_closure_and_cm_jacobians_match_finite_differences(name):
+    robot, terrain, q, contacts = stance_on_flat_ground(name, 3)
+    kin = StanceKinematics(robot, terrain, contacts)
+    rng = np.random.default_rng(1)
+    x = robot.to_x(q)
+    x[3:6] += rng.normal(0, 0.3, 3)
+    x[6:] = np.clip(x[6:] + rng.normal(0, 0.2, robot.n_joints), robot.lower, robot.upper)
+    h = 1e-6
+    E = np.eye(len(x))
+    fd = np.column_stack([(kin.residual(x + h * E[i]) - kin.residual(x - h * E[i])) / (2 * h)
+                          for i in range(len(x))])
+    assert np.abs(kin.jacobian(x) - fd).max() < 1e-6
+    fdc = np.column_stack([(kin.com(x + h * E[i]) - kin.com(x - h * E[i])) / (2 * h)
+                           for i in range(len(x))])
+    assert np.abs(kin.com_jacobian(x) - fdc).max() < 1e-6
+
+
+@pytest.mark.parametrize("name,n", [("climber", 3), ("climber", 4), ("hyq", 4), ("solo12", 3)])
+def test_projection_lands_on_the_manifold_inside_the_joint_limits(name, n):
+    robot, terrain, q, contacts = stance_on_flat_ground(name, n)
+    kin = StanceKinematics(robot, terrain, contacts)
+    rng = np.random.default_rng(2)
+    successes = 0
+    for _ in range(20):
+        x0 = robot.to_x(q) + rng.normal(0, 0.05, robot.n_coordinates)
+        res = project(kin, x0)
+        if res.success:
+            successes += 1
+            assert np.max(np.abs(kin.residual(res.x))) <= PROJECTION_TOLERANCE
+            assert robot.within_limits(robot.to_q(res.x))
+    assert successes >= 15
+
+
+def test_projection_reports_failure_for_an_unreachable_hold():
+    robot = load("climber")
+    terrain = flat_ground(0, spacing=0.1)
+    far = int(np.argmax([np.linalg.norm(h.position) for h in terrain.holds]))
+    near = int(np.argmin([np.linalg.norm(h.position) for h in terrain.holds]))
+    kin = StanceKinematics(robot, terrain, {"fl": near, "hr": far})  # 1.5 m apart
+    res = project(kin, robot.to_x(robot.q_ref))
+    assert not res.success and res.error > 0.1
+
+
+def test_samples_on_the_manifold_keep_their_contacts():
+    robot, terrain, q, contacts = stance_on_flat_ground("climber", 4)
+    kin = StanceKinematics(robot, terrain, contacts)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        res = sample_on_manifold(kin, rng, robot.to_x(q))
+        assert res.success
+        assert np.max(np.abs(kin.residual(res.x))) <= PROJECTION_TOLERANCE
+
+
+def test_projection_with_a_cm_target_moves_the_cm_there():
+    robot, terrain, q, contacts = stance_on_flat_ground("climber", 4)
+    kin = StanceKinematics(robot, terrain, contacts)
+    target = kin.com(robot.to_x(q))[:2] + np.array([0.03, -0.02])
+    res = project(kin, robot.to_x(q), com_target=target)
+    assert res.success
+    assert np.linalg.norm(kin.com(res.x)[:2] - target) < 2e-3
+
+
+def test_reachable_holds_pass_the_distance_test_and_keep_the_other_contacts():
+    sc = load_scenario("climber-wall")
+    robot = sc.robot()
+    from robots import find_start_configuration
+
+    q, _ = find_start_configuration(sc)
+    limb = "hl"
+    cands = candidate_holds(robot, sc.terrain, q, limb, set(sc.start_stance.values()))
+    reach = reachable_holds(robot, sc.terrain, sc.start_stance, q, limb)
+    assert reach and {h for h, _ in reach} <= set(cands)
+    for h, qh in reach:
+        kin = StanceKinematics(robot, sc.terrain, {**sc.start_stance, limb: h})
+        assert np.max(np.abs(kin.residual(robot.to_x(qh)))) <= PROJECTION_TOLERANCE
+
+
+def test_equilibrium_stance_uses_the_holds_and_the_robots_mass():
+    robot, terrain, _q, contacts = stance_on_flat_ground("hyq", 4)
+    stance = StanceKinematics(robot, terrain, contacts).equilibrium_stance()
+    assert stance.mass == pytest.approx(robot.mass)
+    assert stance.n_contacts == 4

@@ -1,0 +1,153 @@
+"""Scenarios: shipped ones are feasible; collisions; every bad input is a typed error."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments.cli import main
+from robots import (
+    Box,
+    CollisionChecker,
+    NoFeasibleConfiguration,
+    ScenarioError,
+    Terrain,
+    UnknownHold,
+    available_scenarios,
+    find_start_configuration,
+    flat_ground,
+    load,
+    load_scenario,
+)
+
+
+@pytest.mark.parametrize("name", ["climber-wall", "hyq-slope", "talos-wall-lean"])
+def test_every_shipped_scenario_has_a_feasible_start(name):
+    assert name in available_scenarios()
+    sc = load_scenario(name)
+    q, report = find_start_configuration(sc)
+    assert report.feasible, report.reasons()
+    assert sc.robot().within_limits(q)
+
+
+def test_collisions_are_found_and_standing_contacts_ignored():
+    robot = load("climber")
+    terrain = flat_ground(0)
+    checker = CollisionChecker(robot, terrain)
+    q = robot.q_ref.copy()
+    q[2] -= min(p[2] for p in robot.limb_positions(q).values())
+    feet = list(robot.limbs)
+    assert not checker.in_collision(q, feet)  # feet on the ground: ignored
+    assert checker.in_collision(q, [])  # the same feet count when not in contact
+    sunk = q.copy()
+    sunk[2] -= 0.25  # chassis through the ground
+    assert checker.in_collision(sunk, feet)
+    boxed = CollisionChecker(robot, Terrain(terrain.holds, terrain.boxes + (
+        Box(tuple(q[:3]), (0.05, 0.05, 0.05), name="post"),)))
+    assert ("base_link_0", "terrain_post") in boxed.colliding_pairs(q, feet)
+
+
+def test_self_collision_is_found():
+    robot = load("climber")
+    checker = CollisionChecker(robot, Terrain(flat_ground(0).holds, ()))
+    q = robot.q_ref.copy()
+    idx = {robot.model.names[j]: robot.model.joints[j].idx_q for j in range(2, robot.model.njoints)}
+    assert not checker.colliding_pairs(q, list(robot.limbs))
+    # Two neighbouring legs stretched out horizontally and yawed towards each other: their
+    # tibias cross about 0.41 m from the hips (the legs are 0.43 m long).
+    for name, value in (("fl_hip_yaw", 1.0), ("hl_hip_yaw", -1.0), ("fl_hip_pitch", 0.0),
+                        ("hl_hip_pitch", 0.0), ("fl_knee", 0.0), ("hl_knee", 0.0)):
+        q[idx[name]] = value
+    pairs = {frozenset(p) for p in checker.colliding_pairs(q, list(robot.limbs))}
+    assert frozenset(("fl_tibia_0", "hl_tibia_0")) in pairs
+
+
+def write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+GOOD = """
+name = "t"
+robot = "climber"
+[terrain]
+generator = "flat_ground"
+[start]
+stance = { fl = 0 }
+[goal]
+cm_min = [0.5, -1.0, -1.0]
+"""
+
+
+@pytest.mark.parametrize("text,field", [
+    (GOOD.replace('robot = "climber"', 'robot = "climbr"'), "robot"),
+    (GOOD.replace('generator = "flat_ground"', 'generator = "flat_groud"'), "terrain.generator"),
+    (GOOD.replace("[start]", "[start]\nbase_positon = [0, 0, 1]"), "start.base_positon"),
+    (GOOD.replace("stance = { fl = 0 }", "stance = { flx = 0 }"), "start.stance.flx"),
+    (GOOD.replace("stance = { fl = 0 }", "stance = { fl = 99999 }"), "start.stance.fl"),
+    (GOOD.replace("stance = { fl = 0 }", 'stance = { fl = "nowhere" }'), "start.stance.fl"),
+    (GOOD.replace('name = "t"', 'nme = "t"'), "nme"),
+    (GOOD.replace("cm_min = [0.5, -1.0, -1.0]", 'limb = "fl"'), "goal"),
+    (GOOD.replace("[goal]\ncm_min = [0.5, -1.0, -1.0]", ""), "goal"),
+])
+def test_a_scenario_typo_names_the_field_and_the_file(tmp_path, text, field):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.field == field
+    assert str(path) in str(info.value) and field in str(info.value)
+
+
+def test_malformed_and_missing_scenario_files(tmp_path):
+    with pytest.raises(ScenarioError, match="malformed"):
+        load_scenario(write(tmp_path, "name = [", "bad.toml"))
+    with pytest.raises(ScenarioError, match="malformed"):
+        load_scenario(write(tmp_path, "{", "bad.json"))
+    with pytest.raises(ScenarioError, match="no scenario"):
+        load_scenario("no-such-scenario")
+    ok = load_scenario(write(tmp_path, json.dumps({
+        "name": "j", "robot": "climber", "terrain": {"generator": "flat_ground"},
+        "start": {"stance": {"fl": 0}}, "goal": {"limb": "fl", "hold": 3}}), "ok.json"))
+    assert ok.goal.kind == "hold"
+
+
+def test_an_unreachable_start_stance_raises_a_typed_error(tmp_path):
+    text = GOOD.replace("stance = { fl = 0 }", "stance = { fl = 0, hr = 180 }")
+    sc = load_scenario(write(tmp_path, text))
+    with pytest.raises(NoFeasibleConfiguration, match="no feasible start configuration"):
+        find_start_configuration(sc, attempts=3)
+
+
+def test_unknown_hold_index_is_typed():
+    with pytest.raises(UnknownHold, match=r"indices 0\.\."):
+        flat_ground(0).hold(10**6)
+
+
+def test_command_line_lists_robots_and_shows_a_scenario(capsys):
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    for name in ("climber", "hyq", "anymal", "solo12", "talos"):
+        assert name in out
+    assert main(["scenario", "show", "climber-wall"]) == 0
+    out = capsys.readouterr().out
+    assert "feasible" in out and "fl on hold" in out
+    q = np.array(json.loads(out.split("q = ")[1]))
+    assert q.shape == (load("climber").model.nq,)
+
+
+@pytest.mark.parametrize("argv", [["scenario", "show", "nope"], ["scenario", "show"],
+                                  ["scenario", "frob"]])
+def test_command_line_bad_scenarios_give_one_error_line(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
+
+
+def test_command_line_scenario_typo_exits_2(tmp_path, capsys):
+    path = write(tmp_path, GOOD.replace('robot = "climber"', 'robot = "climbr"'))
+    assert main(["scenario", "show", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "robot" in err and "available" in err
