@@ -124,6 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--holds", action="store_true", help="list every hold")
     scen_sub.add_parser("list", help="list the shipped scenarios")
 
+    verify = sub.add_parser("verify", help="re-check a plan independently",
+                            description="Re-check every configuration of a plan with Pinocchio "
+                            "and a fresh SOCP (8) per configuration: contacts, joint limits, "
+                            "collisions, static equilibrium, continuity. Exits 1 on any "
+                            "violation.")
+    verify.add_argument("plan", help="plan file (JSON)")
+
     experiment = sub.add_parser("experiment", help="batch experiments",
                                 description="Experiments and benchmarks.")
     exp_sub = experiment.add_subparsers(dest="experiment", metavar="EXPERIMENT",
@@ -330,14 +337,32 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_verify(args: argparse.Namespace) -> int:
+    """``stanceplan verify``."""
+    from planner import Plan, verify_plan
+
+    plan = Plan.load(args.plan)
+    report = verify_plan(plan)
+    for line in report.lines():
+        print(line)
+    if report.ok:
+        print("plan verified: every configuration is feasible")
+        return 0
+    for failure in report.failures[:20]:
+        print(f"  violation: {failure}")
+    print(f"plan NOT verified: {len(report.failures)} violations")
+    return 1
+
+
 COMMANDS = {"region": cmd_region, "test": cmd_test, "experiment": cmd_experiment,
-            "robots": cmd_robots, "scenario": cmd_scenario}
+            "robots": cmd_robots, "scenario": cmd_scenario, "verify": cmd_verify}
 
 
 def _is_robot_error(exn: BaseException) -> bool:
+    from planner.exceptions import PlannerError
     from robots.exceptions import RobotError
 
-    return isinstance(exn, RobotError)
+    return isinstance(exn, (RobotError, PlannerError))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,140 @@
+"""Equilibrium backends of the validity checker, the plan file, and ``stanceplan verify``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from equilibrium import SocpPerQuery
+from experiments.cli import main
+from planner import (
+    BACKENDS,
+    Plan,
+    PlanFileError,
+    PlanStep,
+    UnknownBackend,
+    make_backend,
+    verify_plan,
+)
+from robots import StanceKinematics, find_start_configuration, load_scenario, project
+
+
+@pytest.fixture(scope="module")
+def wall():
+    sc = load_scenario("climber-wall")
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc)
+    kin = StanceKinematics(robot, sc.terrain, sc.start_stance)
+    return sc, robot, q0, kin
+
+
+def small_plan(sc, robot, q0, kin, shift=0.004, steps=10) -> Plan:
+    """A one-step plan: the CM slides sideways along the stance manifold."""
+    x = robot.to_x(q0)
+    c0 = kin.com(x)[:2]
+    path = [q0]
+    for k in range(1, steps + 1):
+        x = project(kin, x, com_target=c0 + np.array([0.0, shift * k])).x
+        path.append(robot.to_q(x))
+    return Plan(robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
+                gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in sc.terrain.holds],
+                limbs=robot.limbs,
+                stances=[[{"limb": k, "hold": v} for k, v in sc.start_stance.items()]],
+                steps=[PlanStep(0, path)], boxes=[b.to_dict() for b in sc.terrain.boxes],
+                package_dirs=robot.spec.package_dirs(), srdf=str(robot.spec.srdf_path()),
+                resolution=0.05, stats={"test": True})
+
+
+def test_exact_backends_agree_with_one_socp_per_query(wall):
+    sc, robot, q0, kin = wall
+    stance = kin.equilibrium_stance()
+    key = tuple(sorted(sc.start_stance.items()))
+    rng = np.random.default_rng(0)
+    pts = rng.uniform([-0.4, -0.6], [0.4, 0.4], size=(400, 2))
+    truth = SocpPerQuery(stance).contains_many(pts)
+    for name in ("test-sample", "socp"):
+        backend = make_backend(name)
+        got = np.array([backend.contains(key, stance, p) for p in pts])
+        assert np.array_equal(got, truth), name
+    ts = make_backend("test-sample")
+    for p in pts:
+        ts.contains(key, stance, p)
+    stats = ts.stats.to_dict()
+    assert stats["queries"] == 400 and stats["stances"] == 1
+    assert stats["socp_fraction"] < 0.1  # the point of TEST-SAMPLE
+
+
+def test_the_cache_is_per_stance_and_reused(wall):
+    sc, robot, q0, kin = wall
+    stance = kin.equilibrium_stance()
+    backend = make_backend("test-sample")
+    a = backend.cache(("a",), stance)
+    assert backend.cache(("a",), stance) is a
+    assert backend.cache(("b",), stance) is not a
+
+
+def test_approximate_backends_exist_and_differ_on_steep_holds(wall):
+    sc, robot, q0, kin = wall
+    stance = kin.equilibrium_stance()
+    rng = np.random.default_rng(1)
+    pts = rng.uniform([-0.4, -0.6], [0.4, 0.4], size=(500, 2))
+    truth = SocpPerQuery(stance).contains_many(pts)
+    polygon = make_backend("polygon")
+    wrong = sum(polygon.contains(("k",), stance, p) != t for p, t in zip(pts, truth, strict=True))
+    assert wrong > 0  # the support polygon is wrong on a wall
+    assert set(BACKENDS) == {"test-sample", "socp", "project", "polygon", "linear"}
+    with pytest.raises(UnknownBackend, match="available"):
+        make_backend("magic")
+
+
+def test_a_plan_round_trips_and_verifies(tmp_path, wall, capsys):
+    plan = small_plan(*wall)
+    path = tmp_path / "plan.json"
+    plan.save(path)
+    doc = json.loads(path.read_text())
+    for key in ("robot", "urdf", "mass", "gravity", "holds", "limbs", "stances", "steps",
+                "stats"):
+        assert key in doc
+    assert len(doc["steps"][0]["path"][0]) == 7 + wall[1].n_joints
+    report = verify_plan(Plan.load(path))
+    assert report.ok, report.failures
+    assert main(["verify", str(path)]) == 0
+    assert "plan verified" in capsys.readouterr().out
+
+
+def test_verify_finds_each_kind_of_violation(tmp_path, wall, capsys):
+    sc, robot, q0, kin = wall
+    plan = small_plan(*wall)
+    bad = Plan.from_dict(plan.to_dict())
+    bad.steps[0].path[3] = bad.steps[0].path[3].copy()
+    bad.steps[0].path[3][0] += 0.02  # base moved: contacts off their holds, and a jump
+    report = verify_plan(bad)
+    assert not report.ok and report.worst_contact_error > 0.01 and report.worst_step > 0.01
+    far = Plan.from_dict(plan.to_dict())
+    q = far.steps[0].path[-1].copy()
+    x = robot.to_x(q)
+    c = kin.com(x)[:2]
+    x = project(kin, x, com_target=c + np.array([0.4, 0.0]), max_iterations=300).x
+    far.steps[0].path.append(robot.to_q(x))
+    far.resolution = 10.0
+    report = verify_plan(far)
+    assert report.not_in_equilibrium >= 1 or report.collisions >= 1
+    path = tmp_path / "bad.json"
+    bad.save(path)
+    assert main(["verify", str(path)]) == 1
+    assert "NOT verified" in capsys.readouterr().out
+
+
+def test_malformed_plan_files_are_typed_errors(tmp_path, capsys):
+    path = tmp_path / "p.json"
+    path.write_text("{")
+    with pytest.raises(PlanFileError, match="malformed"):
+        Plan.load(path)
+    path.write_text(json.dumps({"robot": "climber"}))
+    with pytest.raises(PlanFileError, match="missing key"):
+        Plan.load(path)
+    assert main(["verify", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
