@@ -101,6 +101,11 @@ class TestSampleCache:
         return self.approx.outer_vertices()
 
     @property
+    def refinements(self) -> int:
+        """Polygon refinements so far: SOCPs (7) after the initial ones (one split each)."""
+        return self.approx.socps - self.approx.initial_socps
+
+    @property
     def hit_rate(self) -> float:
         """Fraction of queries answered without an SOCP."""
         return self.hits / self.queries if self.queries else 0.0
@@ -109,7 +114,7 @@ class TestSampleCache:
         """Counters as a dictionary."""
         return {"queries": self.queries, "hits": self.hits, "updates": self.updates,
                 "declared": self.declared, "socps": self.socps, "fallbacks": self.fallbacks,
-                "hit_rate": self.hit_rate}
+                "refinements": self.refinements, "hit_rate": self.hit_rate}
 
     # ------------------------------------------------------------------ queries
     def contains(self, point) -> bool:

@@ -21,7 +21,6 @@ Writes CSV tables, ``summary.json`` and ``report.md`` to the output folder.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import statistics
@@ -44,6 +43,7 @@ from equilibrium import (
     theorem1_bound,
     theorem1_iterations,
 )
+from experiments.paper.table import write_csv
 
 STANCE_DIR = Path(__file__).resolve().parent / "stances"
 CHECKPOINTS = (1, 10, 100, 1000, 10000)
@@ -246,19 +246,6 @@ def bench_theorem1(stance: Stance, name: str, eps_list) -> list[dict[str, Any]]:
                                                                         result.alpha0, eps),
                      "time_s": result.time})
     return rows
-
-
-def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Write rows (dicts) as CSV with the union of their keys."""
-    keys: list[str] = []
-    for r in rows:
-        for k in r:
-            if k not in keys:
-                keys.append(k)
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
 
 
 def report(out: Path, overhead, hits, queries, theorem, hpp_version: str | None,

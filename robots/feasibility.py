@@ -108,23 +108,20 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0,
             x0[:3] += rng.normal(0, 0.05, 3)
             x0[3:6] += rng.normal(0, 0.1, 3)
             x0[6:] += rng.normal(0, 0.3, robot.n_joints)
-        res = project(kin, x0, posture=posture, posture_gain=0.1, max_iterations=200)
-        if not res.success:
-            continue
-        q = robot.to_q(res.x)
-        last = check(kin, checker, cache, q)
-        if last.feasible:
-            return q, last
-        if not last.cm_in_region:  # pull the CM into the region, then check again
-            target = region_target(cache, near=np.array(last.cm[:2]))
-            res = project(kin, res.x, com_target=target, posture=posture, posture_gain=0.1,
+        target = None
+        for _ in range(2):  # as projected; then with the CM pulled into the region
+            res = project(kin, x0, com_target=target, posture=posture, posture_gain=0.1,
                           max_iterations=200)
             if not res.success:
-                continue
+                break
             q = robot.to_q(res.x)
             last = check(kin, checker, cache, q)
             if last.feasible:
                 return q, last
+            if last.cm_in_region:
+                break
+            target = region_target(cache, near=np.array(last.cm[:2]))
+            x0 = res.x
     reason = "; ".join(last.reasons()) if last else "no projection onto the stance converged"
     raise NoFeasibleConfiguration(f"{scenario.name}: no feasible start configuration found "
                                   f"({reason})", reason=reason)
