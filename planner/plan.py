@@ -10,6 +10,7 @@ The file is self-contained, so that anyone can check it with Pinocchio alone::
      "stances": [[{"limb": "fl", "hold": 3}, ...], ...],           # hold: index into holds
      "steps": [{"stance": 0, "path": [q, q, ...]}, ...],           # q: Pinocchio order
      "package_dirs": [...], "srdf": "/abs/path.srdf",              # to rebuild the model
+     "ignored_pairs": [["link_a_0", "link_b_0"], ...],             # self pairs not checked
      "resolution": 0.05, "stats": {...}}
 
 q is (base position, base quaternion x y z w, joints in model order); consecutive steps share
@@ -27,6 +28,17 @@ from typing import Any
 import numpy as np
 
 from .exceptions import PlanFileError
+
+
+def configuration_distance(q1: np.ndarray, q2: np.ndarray) -> float:
+    """Distance between configurations: the largest of the base displacement's coordinates
+    (m), the base rotation angle (rad) and any joint's change (rad or m)."""
+    dp = float(np.max(np.abs(q2[:3] - q1[:3])))
+    c = abs(float(np.dot(q1[3:7], q2[3:7])) / (np.linalg.norm(q1[3:7]) * np.linalg.norm(q2[3:7])))
+    angle = 2.0 * math.acos(min(1.0, c))
+    dj = float(np.max(np.abs(q2[7:] - q1[7:]))) if len(q1) > 7 else 0.0
+    return max(dp, angle, dj)
+
 
 REQUIRED_KEYS = ("robot", "urdf", "mass", "gravity", "holds", "limbs", "stances", "steps",
                  "stats")
@@ -55,6 +67,7 @@ class Plan:
     boxes: list[dict[str, Any]] = field(default_factory=list)
     package_dirs: list[str] = field(default_factory=list)
     srdf: str | None = None
+    ignored_pairs: list[list[str]] = field(default_factory=list)
     resolution: float = 0.05
     stats: dict[str, Any] = field(default_factory=dict)
 
@@ -75,6 +88,7 @@ class Plan:
                 "steps": [{"stance": s.stance, "path": [np.asarray(q).tolist() for q in s.path]}
                           for s in self.steps],
                 "package_dirs": self.package_dirs, "srdf": self.srdf,
+                "ignored_pairs": self.ignored_pairs,
                 "resolution": self.resolution, "stats": self.stats}
 
     def save(self, path: str | Path) -> None:
@@ -138,7 +152,9 @@ class Plan:
                        holds=holds, limbs=dict(data["limbs"]), stances=stances, steps=steps,
                        boxes=list(data.get("boxes", [])),
                        package_dirs=[str(d) for d in data.get("package_dirs", [])],
-                       srdf=data.get("srdf"), resolution=resolution,
+                       srdf=data.get("srdf"),
+                       ignored_pairs=[list(p) for p in data.get("ignored_pairs", [])],
+                       resolution=resolution,
                        stats=dict(data["stats"]))
         except PlanFileError:
             raise

@@ -1,8 +1,8 @@
 """``stanceplan verify``: re-check a plan independently of the planner.
 
 Rebuilds the robot from the plan's URDF with Pinocchio alone and checks every configuration:
-contacts on their holds (m), joint limits (rad), collisions (self and the plan's boxes, the
-standing end bodies excepted), static equilibrium by a fresh SOCP (8) at its CM (a new
+contacts on their holds (m), joint limits (rad), collisions (self and the plan's boxes; the
+standing end bodies, and free end bodies within TOUCH_RADIUS of a hold, may touch the terrain), static equilibrium by a fresh SOCP (8) at its CM (a new
 Clarabel problem per stance, no cache), and continuity: consecutive configurations at most the
 plan's resolution apart, consecutive steps sharing their boundary configuration.
 """
@@ -17,7 +17,8 @@ import pinocchio as pin
 
 from equilibrium import Contact, FeasibilitySolver, Stance
 
-from .plan import Plan
+from .plan import Plan, configuration_distance
+from .validity import TOUCH_RADIUS
 
 CONTACT_TOLERANCE: float = 1e-4
 """Largest accepted distance (m) between a contact's end-effector and its hold."""
@@ -76,13 +77,12 @@ def verify_plan(plan: Plan) -> VerifyReport:
     cmodel.addAllCollisionPairs()
     if plan.srdf:
         pin.removeCollisionPairs(model, cmodel, plan.srdf)
-    # Self pairs in contact at the first configuration are adjacent-link overlaps: ignored,
-    # as the planner does (the SRDF is not needed).
-    gdata = pin.GeometryData(cmodel)
-    q0 = plan.steps[0].path[0]
-    pin.computeCollisions(model, data, cmodel, gdata, q0, False)
-    for k in reversed([k for k, r in enumerate(gdata.collisionResults) if r.isCollision()]):
-        cmodel.removeCollisionPair(cmodel.collisionPairs[k])
+    names = {g.name: k for k, g in enumerate(cmodel.geometryObjects)}
+    for a, b in plan.ignored_pairs:  # self pairs the planner does not check (listed)
+        if a in names and b in names:
+            pair = pin.CollisionPair(min(names[a], names[b]), max(names[a], names[b]))
+            if cmodel.existCollisionPair(pair):
+                cmodel.removeCollisionPair(pair)
     robot_geoms = list(range(cmodel.ngeoms))
     terrain = []
     for b in plan.boxes:
@@ -99,6 +99,7 @@ def verify_plan(plan: Plan) -> VerifyReport:
                      _subtree(model, model.frames[f].parentJoint)] for limb, f in frames.items()}
     pair_index = {(p.first, p.second): k for k, p in enumerate(cmodel.collisionPairs)}
     lower, upper = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    hold_positions = np.array([h["position"] for h in plan.holds], dtype=float)
     report = VerifyReport(resolution=plan.resolution)
     solvers: dict[int, FeasibilitySolver] = {}
     previous_end = None
@@ -112,14 +113,9 @@ def verify_plan(plan: Plan) -> VerifyReport:
                              for c in contacts]
             solvers[step.stance] = FeasibilitySolver(Stance.make(hold_contacts, plan.mass,
                                                                  plan.gravity))
-        for k in range(len(cmodel.collisionPairs)):
-            gdata.activateCollisionPair(k)
-        for c in contacts:
-            for g in bodies[c["limb"]]:
-                for t in terrain:
-                    gdata.deactivateCollisionPair(pair_index[(g, t)])
+        stance_limbs = {c["limb"] for c in contacts}
         if previous_end is not None:
-            mismatch = float(np.linalg.norm(pin.difference(model, previous_end, step.path[0])))
+            mismatch = configuration_distance(previous_end, step.path[0])
             report.boundary_mismatch = max(report.boundary_mismatch, mismatch)
             if mismatch > CONTACT_TOLERANCE:
                 report.failures.append(f"step {step_i}: does not start where step "
@@ -139,6 +135,17 @@ def verify_plan(plan: Plan) -> VerifyReport:
             report.worst_limit_violation = max(report.worst_limit_violation, viol)
             if viol > LIMIT_TOLERANCE:
                 report.failures.append(f"{where}: joint limit violated by {viol:.3g}")
+            touching = set(stance_limbs)
+            for limb, f in frames.items():  # free end bodies touching down or lifting off
+                if limb not in stance_limbs and float(np.min(np.linalg.norm(
+                        hold_positions - data.oMf[f].translation, axis=1))) <= TOUCH_RADIUS:
+                    touching.add(limb)
+            for k in range(len(cmodel.collisionPairs)):
+                gdata.activateCollisionPair(k)
+            for limb in touching:
+                for g in bodies[limb]:
+                    for t in terrain:
+                        gdata.deactivateCollisionPair(pair_index[(g, t)])
             if pin.computeCollisions(model, data, cmodel, gdata, q, True):
                 report.collisions += 1
                 report.failures.append(f"{where}: in collision")
@@ -148,7 +155,7 @@ def verify_plan(plan: Plan) -> VerifyReport:
                 report.failures.append(f"{where}: CM {np.round(com[:2], 4).tolist()} not in "
                                        "static equilibrium")
             if prev is not None:
-                d = float(np.linalg.norm(pin.difference(model, prev, q), ord=np.inf))
+                d = configuration_distance(prev, q)
                 report.worst_step = max(report.worst_step, d)
                 if d > plan.resolution * (1 + 1e-6):
                     report.failures.append(f"{where}: jump of {d:.3g} from the previous "

@@ -61,11 +61,16 @@ def check(kin: StanceKinematics, checker: CollisionChecker, cache: TestSampleCac
 
 
 def region_target(cache: TestSampleCache, near: np.ndarray | None = None,
-                  inset: float = 0.2) -> np.ndarray:
-    """A CM target inside the support region: the centroid of the inner polygon (refined a
-    little), or, given ``near``, the region's point closest to it moved ``inset`` of the way
-    towards the centroid (so that it lies well inside)."""
-    cache.refine_to(1e-4 * max(1.0, cache.stance.length_scale ** 2))
+                  inset: float = 0.2, refine: float | None = 1e-4) -> np.ndarray:
+    """A CM target inside the support region: the centroid of the inner polygon, or, given
+    ``near``, the inner polygon's point closest to it moved ``inset`` of the way towards the
+    centroid (so that it lies well inside). The cache's polygons are first refined to a gap of
+    ``refine`` × L² (``None``: used as they are — any inner point is in the region)."""
+    if refine is not None:
+        cache.refine_to(refine * max(1.0, cache.stance.length_scale ** 2))
+    else:
+        cache.approx.initialize()
+        cache._pair = cache.approx.pair
     inner = cache.inner
     if len(inner) == 0:
         raise NoFeasibleConfiguration("the stance has no equilibrium anywhere",

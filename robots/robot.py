@@ -64,6 +64,7 @@ class Robot:
         self.collision_model.addAllCollisionPairs()
         if srdf is not None and srdf.is_file():
             pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+        self.ignored_pairs: list[tuple[str, str]] = []
         self._drop_pairs_in_contact_at_reference()
 
     def _drop_pairs_in_contact_at_reference(self) -> None:
@@ -75,6 +76,8 @@ class Robot:
         drop = [k for k, r in enumerate(data.collisionResults) if r.isCollision()]
         for k in reversed(drop):
             pair = gm.collisionPairs[k]
+            self.ignored_pairs.append((gm.geometryObjects[pair.first].name,
+                                       gm.geometryObjects[pair.second].name))
             log.info("%s: pair %s-%s collides at the reference posture; ignored", self.name,
                      gm.geometryObjects[pair.first].name, gm.geometryObjects[pair.second].name)
             gm.removeCollisionPair(pair)

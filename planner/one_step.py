@@ -1,0 +1,196 @@
+"""One-step planning: a path within one stance, on its constraint manifold, with OMPL.
+
+The closure constraint of the stance (:class:`robots.StanceKinematics`) becomes an
+``ompl.base.Constraint`` on the planner coordinates x = (p, r, joints); OMPL's
+``ProjectedStateSpace`` keeps every sample and every interpolated state on the manifold, and the
+state-validity checker is :class:`planner.validity.StanceValidity` (joint limits, equilibrium
+through the stance's cached tester, collisions). The manifold is OMPL's ``AtlasStateSpace``
+(charts anchored at start and goal): with the ``ProjectedStateSpace`` OMPL's undamped Newton
+projection fails from most samples of this 18-D space (RRTConnect solved 0 of 5 stance
+problems, the atlas 5 of 5 in 14 ms). KPIECE1 is the default planner: on limb transitions
+(the harder problems, near collisions with the wall) it solved 5/5 in 0.25 s (median) where
+RRTConnect solved 3/5 in 1.9 s and PRM 1/5 (prototype measurements, climber-wall, 5 s
+limit). A direct on-manifold interpolation is tried first. The solution is simplified,
+densified at the resolution the user sets, and every state re-checked (closure and validity).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from robots import StanceKinematics
+
+from .plan import configuration_distance
+from .validity import StanceValidity
+
+log = logging.getLogger(__name__)
+
+DEFAULT_RESOLUTION: float = 0.05
+"""Largest step (any coordinate, m or rad) between consecutive configurations of a path."""
+
+CONSTRAINT_TOLERANCE: float = 1e-5
+"""Closure tolerance (m) OMPL's projection must reach."""
+
+PLANNERS = ("KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1")
+"""OMPL geometric planners one-step planning may use."""
+
+
+@dataclass
+class OneStepResult:
+    """A path (planner coordinates) or ``None``, with timings and counts."""
+
+    path: list[np.ndarray] | None
+    time: float
+    checks: int
+    reason: str = ""
+
+
+def _ompl():
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    return ob, og, ou
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's random generator (before any planner or sampler exists)."""
+    _, _, ou = _ompl()
+    ou.RNG.setSeed(int(seed))
+
+
+def _interpolate_on_manifold(kin: StanceKinematics, a: np.ndarray, b: np.ndarray,
+                             resolution: float) -> list[np.ndarray] | None:
+    """States from a to b at most ``resolution`` apart, each projected on the manifold."""
+    from robots import project
+
+    n = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
+    out = [a]
+    for k in range(1, n + 1):
+        x = a + (b - a) * (k / n)
+        res = project(kin, x, tolerance=CONSTRAINT_TOLERANCE)
+        if not res.success or float(np.max(np.abs(res.x - out[-1]))) > 2 * resolution:
+            return None
+        out.append(res.x)
+    dense = densify(kin, out, resolution)
+    return None if dense is None else dense[1:]
+
+
+def _distance(kin: StanceKinematics, a: np.ndarray, b: np.ndarray) -> float:
+    robot = kin.robot
+    return configuration_distance(robot.to_q(a), robot.to_q(b))
+
+
+def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
+            ) -> list[np.ndarray] | None:
+    """The path with extra on-manifold states so that consecutive ones are at most
+    ``resolution`` apart (:func:`planner.plan.configuration_distance`)."""
+    from robots import project
+
+    out = [path[0]]
+    stack = list(reversed(path[1:]))
+    depth = 0
+    while stack:
+        b = stack[-1]
+        a = out[-1]
+        if _distance(kin, a, b) <= resolution:
+            out.append(stack.pop())
+            depth = 0
+            continue
+        depth += 1
+        if depth > 30:
+            return None
+        mid = project(kin, 0.5 * (a + b), tolerance=CONSTRAINT_TOLERANCE)
+        if not mid.success:
+            return None
+        stack.append(mid.x)
+    return out
+
+
+def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.ndarray,
+                  x_goal: np.ndarray, *, time_limit: float = 2.0,
+                  resolution: float = DEFAULT_RESOLUTION, planner: str = "KPIECE1",
+                  manifold: str = "atlas", base_range: float = 1.0) -> OneStepResult:
+    """Plan from ``x_start`` to ``x_goal`` within one stance (both on its manifold, valid).
+
+    A direct on-manifold interpolation is tried first (what RRTConnect's first connection
+    attempt would do); if any of its states is invalid, OMPL plans.
+    """
+    start = time.perf_counter()
+    checks0 = validity.stats.checks
+    robot = kin.robot
+    direct = _interpolate_on_manifold(kin, x_start, x_goal, resolution)
+    if direct is not None and all(validity(x) for x in direct):
+        return OneStepResult([x_start, *direct], time.perf_counter() - start,
+                             validity.stats.checks - checks0)
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r}; available: {', '.join(PLANNERS)}")
+    ob, og, _ = _ompl()
+    n = robot.n_coordinates
+
+    class Closure(ob.Constraint):
+        def __init__(self) -> None:
+            super().__init__(n, kin.codimension, CONSTRAINT_TOLERANCE)
+
+        def function(self, x, out) -> None:
+            out[:] = kin.residual(np.asarray(x))
+
+        def jacobian(self, x, out) -> None:
+            out[:] = kin.jacobian(np.asarray(x))
+
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    centre = 0.5 * (x_start[:3] + x_goal[:3])
+    for i in range(3):
+        bounds.setLow(i, float(centre[i] - base_range))
+        bounds.setHigh(i, float(centre[i] + base_range))
+    for i in range(3, 6):
+        bounds.setLow(i, -math.pi)
+        bounds.setHigh(i, math.pi)
+    for i in range(6, n):
+        bounds.setLow(i, float(robot.lower[i - 6]))
+        bounds.setHigh(i, float(robot.upper[i - 6]))
+    space.setBounds(bounds)
+    constraint = Closure()
+    atlas = manifold == "atlas"
+    css = ob.AtlasStateSpace(space, constraint) if atlas else ob.ProjectedStateSpace(
+        space, constraint)
+    csi = ob.ConstrainedSpaceInformation(css)
+    ss = og.SimpleSetup(csi)
+    idx = list(range(n))
+
+    def valid(state) -> bool:
+        return bool(validity(np.array([state[i] for i in idx])))
+
+    ss.setStateValidityChecker(valid)
+    s = css.allocState()
+    s.copy([float(v) for v in x_start])
+    g = css.allocState()
+    g.copy([float(v) for v in x_goal])
+    if atlas:
+        css.anchorChart(s)
+        css.anchorChart(g)
+    ss.setStartAndGoalStates(s, g)
+    ss.setPlanner(getattr(og, planner)(csi))
+    ss.setup()
+    remaining = max(0.05, time_limit - (time.perf_counter() - start))
+    solved = ss.solve(remaining)
+    if not (solved and ss.haveExactSolutionPath()):
+        return OneStepResult(None, time.perf_counter() - start,
+                             validity.stats.checks - checks0, "no path in time")
+    path = og.PathGeometric(ss.getSolutionPath())
+    ss.simplifySolution(min(0.5, remaining))
+    path = og.PathGeometric(ss.getSolutionPath())
+    states = [np.array([path.getState(k)[i] for i in idx]) for k in range(path.getStateCount())]
+    states[0], states[-1] = np.asarray(x_start, dtype=float), np.asarray(x_goal, dtype=float)
+    dense = densify(kin, states, resolution)
+    if dense is None or not all(validity(x) for x in dense[1:-1]):
+        return OneStepResult(None, time.perf_counter() - start,
+                             validity.stats.checks - checks0, "path failed re-checking")
+    return OneStepResult(dense, time.perf_counter() - start, validity.stats.checks - checks0)

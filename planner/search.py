@@ -1,0 +1,484 @@
+"""Multi-step planning: best-first search over the stance graph (Bretl, IJRR 2006).
+
+Nodes are stances reached at a configuration. From a stance σ the robot moves a limb L from
+its hold to another hold b in two stance changes: within σ to a configuration T1 whose CM is
+inside the region of σ − L (so L can let go), then within σ − L to a configuration T2 with L
+on b, CM still inside the region of σ − L (so the robot is in equilibrium before and after
+touching b). A free limb can also be added to a hold directly (one stance change). Transition
+configurations are sampled the way the support region suggests: CM targets inside the inner
+polygon that σ − L's TEST-SAMPLE cache already holds, reached by inverse kinematics with a CM
+task; random configurations on the manifold are the fallback. Failed transitions are
+remembered; the frontier is ordered by f = g + w·h, g the stance changes so far and h the
+heuristic (:class:`GoalHeuristic`, replaceable).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from equilibrium import Stance, TestSampleCache
+from robots import (
+    CollisionChecker,
+    Goal,
+    Robot,
+    Scenario,
+    StanceKinematics,
+    candidate_holds,
+    find_start_configuration,
+    project,
+    region_target,
+    sample_on_manifold,
+)
+
+from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
+from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
+from .plan import Plan, PlanStep
+from .validity import StanceValidity, ValidityStats, stance_key
+
+log = logging.getLogger(__name__)
+
+Contacts = dict[str, int]
+
+
+@dataclass
+class GoalHeuristic:
+    """h(node): distance still to cover, in stance changes.
+
+    For a CM goal: the distance (m) from the CM to the goal box divided by ``advance`` (m of
+    CM progress one stance change typically makes). For a hold goal: the distance from the
+    limb's end-effector to the goal hold divided by ``advance``, plus 1 while the limb is not
+    on it. ``weight`` multiplies h in f = g + weight·h (weight > 1: greedier).
+    """
+
+    goal: Goal
+    advance: float = 0.05
+    weight: float = 2.0
+
+    def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
+        if self.goal.kind == "cm":
+            com = robot.com(q)
+            lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
+            gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
+            return float(np.linalg.norm(gap)) / self.advance
+        assert self.goal.limb is not None and self.goal.hold is not None
+        if contacts.get(self.goal.limb) == self.goal.hold:
+            return 0.0
+        p = robot.limb_positions(q)[self.goal.limb]
+        d = float(np.linalg.norm(p - terrain.hold(self.goal.hold).r))
+        return d / self.advance + 1.0
+
+
+@dataclass
+class PlannerSettings:
+    """Parameters of a search (all with defaults)."""
+
+    time_limit: float = 60.0
+    seed: int = 0
+    equilibrium: str = "test-sample"
+    planner: str = "KPIECE1"
+    resolution: float = DEFAULT_RESOLUTION
+    step_time_limit: float = 3.0
+    holds_per_limb: int = 6
+    transition_samples: int = 6
+    guided: bool = True
+    max_contacts_removed_to: int = 3
+
+
+@dataclass
+class SearchStats:
+    """What a search did, for the plan's ``stats``."""
+
+    nodes_expanded: int = 0
+    transitions_tried: int = 0
+    transitions_failed: int = 0
+    transitions_memoized: int = 0
+    guided_samples: int = 0
+    guided_successes: int = 0
+    random_samples: int = 0
+    random_successes: int = 0
+    time_total: float = 0.0
+    time_sampling: float = 0.0
+    time_one_step: float = 0.0
+    one_step_calls: int = 0
+    one_step_failures: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        return dict(self.__dict__)
+
+
+@dataclass(order=True)
+class _Entry:
+    f: float
+    tie: int
+    node: _Node = field(compare=False)
+
+
+@dataclass
+class _Node:
+    contacts: Contacts
+    x: np.ndarray
+    g: int
+    parent: _Node | None
+    steps: list[tuple[Contacts, list[np.ndarray]]]  # steps from the parent to here
+
+
+@dataclass
+class PlanResult:
+    """Outcome of :func:`plan_scenario`: a :class:`Plan` if found, and statistics."""
+
+    found: bool
+    plan: Plan | None
+    stats: dict[str, Any]
+    message: str = ""
+
+
+class StancePlanner:
+    """The search over the stance graph for one scenario (see the module docstring)."""
+
+    def __init__(self, scenario: Scenario, settings: PlannerSettings | None = None,
+                 heuristic: Callable[..., float] | None = None,
+                 backend: EquilibriumBackend | None = None,
+                 progress: Callable[[str], None] | None = None):
+        self.scenario = scenario
+        self.settings = settings or PlannerSettings()
+        self.robot = scenario.robot()
+        self.terrain = scenario.terrain
+        self.heuristic = heuristic or GoalHeuristic(scenario.goal)
+        self.backend = backend or make_backend(self.settings.equilibrium)
+        # CM targets come from TEST-SAMPLE caches whatever backend validates (they only guide
+        # sampling; validity is always asked of the chosen backend).
+        self.guide = self.backend if isinstance(self.backend, TestSampleBackend) \
+            else TestSampleBackend()
+        self.checker = CollisionChecker(self.robot, self.terrain)
+        self.validity_stats = ValidityStats()
+        self.stats = SearchStats()
+        self.rng = np.random.default_rng(self.settings.seed)
+        self.progress = progress or (lambda message: None)
+        self._kin: dict[tuple, StanceKinematics] = {}
+        self._validity: dict[tuple, StanceValidity] = {}
+        self._stances: dict[tuple, Stance] = {}
+        self._failed: set[tuple] = set()
+        self._holds = np.array([h.position for h in self.terrain.holds])
+
+    # ------------------------------------------------------------------ per-stance objects
+    def kinematics(self, contacts: Contacts) -> StanceKinematics:
+        """Closure constraint of a stance (built once)."""
+        key = stance_key(contacts)
+        if key not in self._kin:
+            self._kin[key] = StanceKinematics(self.robot, self.terrain, contacts)
+        return self._kin[key]
+
+    def equilibrium_stance(self, contacts: Contacts) -> Stance:
+        """The stance's :class:`equilibrium.Stance` (built once)."""
+        key = stance_key(contacts)
+        if key not in self._stances:
+            self._stances[key] = self.kinematics(contacts).equilibrium_stance()
+        return self._stances[key]
+
+    def validity(self, contacts: Contacts) -> StanceValidity:
+        """Validity checker of a stance (built once; its equilibrium tester is kept)."""
+        key = stance_key(contacts)
+        if key not in self._validity:
+            self._validity[key] = StanceValidity(
+                self.robot, self.terrain, contacts, self.equilibrium_stance(contacts),
+                self.backend, self.checker, self.validity_stats, self._holds)
+        return self._validity[key]
+
+    def guide_cache(self, contacts: Contacts) -> TestSampleCache:
+        """TEST-SAMPLE cache of a stance, for CM targets."""
+        return self.guide.cache(stance_key(contacts), self.equilibrium_stance(contacts))
+
+    # ------------------------------------------------------------------ sampling
+    def _cm_targets(self, contacts: Contacts, near: np.ndarray, count: int) -> list[np.ndarray]:
+        """CM targets inside the region of ``contacts``: nearest to ``near`` first, then
+        random points of the inner polygon."""
+        cache = self.guide_cache(contacts)
+        try:
+            first = region_target(cache, near=near, inset=0.3, refine=None)
+        except Exception:  # empty region
+            return []
+        inner = cache.inner
+        out = [first]
+        if len(inner) >= 3:
+            centre = inner.mean(axis=0)
+            for _ in range(count - 1):
+                w = self.rng.dirichlet(np.ones(len(inner)))
+                p = w @ inner
+                out.append(p + 0.3 * (centre - p))
+        return out
+
+    def _sample(self, kin: StanceKinematics, x_from: np.ndarray, check: StanceValidity,
+                cm_contacts: Contacts, keep_cm: bool = False) -> np.ndarray | None:
+        """A configuration on ``kin``'s manifold, valid for ``check``, near ``x_from``.
+
+        Guided first (CM targets inside the region of ``cm_contacts``), then random.
+        """
+        t0 = time.perf_counter()
+        try:
+            near = kin.com(x_from)[:2]
+            targets = [near] if keep_cm else []
+            if self.settings.guided:
+                targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
+            for target in targets:
+                self.stats.guided_samples += 1
+                res = project(kin, x_from, com_target=target, posture=x_from,
+                              posture_gain=0.05, max_iterations=80)
+                if res.success and check(res.x):
+                    self.stats.guided_successes += 1
+                    return res.x
+            for _ in range(self.settings.transition_samples):
+                self.stats.random_samples += 1
+                res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
+                                         rotation_spread=0.1, attempts=3)
+                if res.success and check(res.x):
+                    self.stats.random_successes += 1
+                    return res.x
+            return None
+        finally:
+            self.stats.time_sampling += time.perf_counter() - t0
+
+    def _one_step(self, contacts: Contacts, a: np.ndarray, b: np.ndarray,
+                  deadline: float) -> list[np.ndarray] | None:
+        t0 = time.perf_counter()
+        self.stats.one_step_calls += 1
+        budget = min(self.settings.step_time_limit, deadline - time.perf_counter())
+        if budget <= 0:
+            return None
+        res = plan_one_step(self.kinematics(contacts), self.validity(contacts), a, b,
+                            time_limit=budget, resolution=self.settings.resolution,
+                            planner=self.settings.planner)
+        self.stats.time_one_step += time.perf_counter() - t0
+        if res.path is None:
+            self.stats.one_step_failures += 1
+        return res.path
+
+    # ------------------------------------------------------------------ expansion
+    def _goal_reached(self, node: _Node) -> bool:
+        goal = self.scenario.goal
+        if goal.kind == "hold":
+            return node.contacts.get(goal.limb or "") == goal.hold
+        return goal.reached_by_cm(self.robot.com(self.robot.to_q(node.x)))
+
+    def _ordered_holds(self, q: np.ndarray, limb: str, contacts: Contacts) -> list[int]:
+        """Candidate holds for ``limb``: within reach, best heuristic first."""
+        used = set(contacts.values())
+        cands = candidate_holds(self.robot, self.terrain, q, limb, used)
+        scored = []
+        for h in cands:
+            new = {k: v for k, v in contacts.items() if k != limb}
+            new[limb] = h
+            pts = self._holds[list(new.values())]
+            # Score a hold by the heuristic at the new holds' centroid (a cheap proxy).
+            goal = self.scenario.goal
+            if goal.kind == "cm":
+                c = pts.mean(axis=0)
+                lo, hi = np.array(goal.cm_min), np.array(goal.cm_max)
+                score = float(np.linalg.norm(np.maximum(lo - c, 0) + np.maximum(c - hi, 0)))
+            else:
+                target = self.terrain.hold(goal.hold or 0).r
+                score = float(np.linalg.norm(self._holds[h] - target)) if limb == goal.limb \
+                    else float(np.linalg.norm(pts.mean(axis=0) - target))
+            scored.append((score, h))
+        scored.sort()
+        return [h for _, h in scored[: self.settings.holds_per_limb]]
+
+    def _expand(self, node: _Node, deadline: float) -> Iterator[_Node]:
+        """Children of ``node``, one at a time (the search pulls them lazily)."""
+        robot = self.robot
+        q = robot.to_q(node.x)
+        limbs = list(robot.limbs)
+        self.rng.shuffle(limbs)
+        for limb in limbs:
+            if time.perf_counter() > deadline:
+                break
+            if limb in node.contacts:
+                rest = {k: v for k, v in node.contacts.items() if k != limb}
+                if not rest:
+                    continue
+                cache = self.guide_cache(rest)
+                if not cache.inner.size:
+                    continue  # the robot cannot stand without this limb
+                # T1: on σ's manifold, valid for σ − L (CM inside its region).
+                kin_here = self.kinematics(node.contacts)
+                t1 = node.x if self.validity(rest)(node.x) else self._sample(
+                    kin_here, node.x, self.validity(rest), rest)
+                if t1 is None:
+                    self.stats.transitions_failed += 1
+                    continue
+                path_a: list[np.ndarray] | None = None
+                for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts):
+                    key = (stance_key(node.contacts), limb, hold)
+                    if key in self._failed:
+                        self.stats.transitions_memoized += 1
+                        continue
+                    if time.perf_counter() > deadline:
+                        break
+                    self.stats.transitions_tried += 1
+                    new = dict(rest)
+                    new[limb] = hold
+                    t2 = self._sample(self.kinematics(new), t1, self.validity(rest), rest,
+                                      keep_cm=True)
+                    if t2 is None:
+                        self._failed.add(key)
+                        self.stats.transitions_failed += 1
+                        continue
+                    if path_a is None:
+                        path_a = [node.x, t1] if t1 is node.x else self._one_step(
+                            node.contacts, node.x, t1, deadline)
+                        if path_a is None:
+                            self.stats.transitions_failed += 1
+                            break
+                    path_b = self._one_step(rest, t1, t2, deadline)
+                    if path_b is None:
+                        self._failed.add(key)
+                        self.stats.transitions_failed += 1
+                        continue
+                    yield _Node(new, t2, node.g + 2, node,
+                                [(dict(node.contacts), path_a), (rest, path_b)])
+            else:
+                for hold in self._ordered_holds(q, limb, node.contacts)[:3]:
+                    key = (stance_key(node.contacts), limb, hold)
+                    if key in self._failed:
+                        continue
+                    self.stats.transitions_tried += 1
+                    new = dict(node.contacts)
+                    new[limb] = hold
+                    t2 = self._sample(self.kinematics(new), node.x,
+                                      self.validity(node.contacts), node.contacts, keep_cm=True)
+                    path = None if t2 is None else self._one_step(node.contacts, node.x, t2,
+                                                                 deadline)
+                    if t2 is None or path is None:
+                        self._failed.add(key)
+                        self.stats.transitions_failed += 1
+                        continue
+                    yield _Node(new, t2, node.g + 1, node, [(dict(node.contacts), path)])
+
+    # ------------------------------------------------------------------ search
+    def solve(self, q_start: np.ndarray | None = None) -> PlanResult:
+        """Search until the goal is reached or the time limit passes."""
+        started = time.perf_counter()
+        deadline = started + self.settings.time_limit
+        seed_ompl(self.settings.seed)
+        if q_start is None:
+            q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed)
+        start = _Node(dict(self.scenario.start_stance), self.robot.to_x(q_start), 0, None, [])
+        if not self.validity(start.contacts)(start.x):
+            return self._result(None, started, "the start configuration is not valid")
+        counter = itertools.count()
+        # Partial expansion: a popped node yields one child at a time and goes back on the
+        # frontier (its f raised by one stance change) while it has children left.
+        frontier = [_Entry(self._f(start), next(counter), start)]
+        generators: dict[int, Iterator[_Node]] = {}
+        closed: set[tuple] = set()
+        best = start
+        while frontier and time.perf_counter() < deadline:
+            entry = heapq.heappop(frontier)
+            node = entry.node
+            if id(node) not in generators:
+                key = stance_key(node.contacts)
+                if key in closed:
+                    continue
+                closed.add(key)
+                if self._goal_reached(node):
+                    return self._result(node, started, "goal reached")
+                self.stats.nodes_expanded += 1
+                self.progress(f"expand #{self.stats.nodes_expanded}: {node.g} stance changes, "
+                              f"h = {self._h(node):.1f}, frontier {len(frontier)}")
+                generators[id(node)] = self._expand(node, deadline)
+            child = next(generators[id(node)], None)
+            if child is None:
+                del generators[id(node)]
+                continue
+            heapq.heappush(frontier, _Entry(entry.f + 1.0, next(counter), node))
+            if stance_key(child.contacts) in closed:
+                continue
+            if self._h(child) < self._h(best):
+                best = child
+            if self._goal_reached(child):
+                return self._result(child, started, "goal reached")
+            heapq.heappush(frontier, _Entry(self._f(child), next(counter), child))
+        reason = "time limit reached" if frontier else "no transition left to try"
+        return self._result(None, started, reason, best)
+
+    def _h(self, node: _Node) -> float:
+        return float(self.heuristic(self.robot, self.terrain, node.contacts,
+                                    self.robot.to_q(node.x)))
+
+    def _f(self, node: _Node) -> float:
+        w = getattr(self.heuristic, "weight", 1.0)
+        return node.g + w * self._h(node)
+
+    def _result(self, node: _Node | None, started: float, message: str,
+                best: _Node | None = None) -> PlanResult:
+        self.stats.time_total = time.perf_counter() - started
+        stats = {"search": self.stats.to_dict(), "validity": self.validity_stats.to_dict(),
+                 "equilibrium": self.backend.stats.to_dict(),
+                 "equilibrium_backend": self.backend.name, "seed": self.settings.seed,
+                 "time_limit": self.settings.time_limit, "message": message}
+        if best is not None and node is None:
+            stats["best_stance_changes"] = best.g
+            stats["best_heuristic"] = self._h(best)
+        if node is None:
+            return PlanResult(False, None, stats, message)
+        plan = self._plan_from(node, stats)
+        return PlanResult(True, plan, stats, message)
+
+    def _plan_from(self, node: _Node, stats: dict[str, Any]) -> Plan:
+        chain = []
+        n: _Node | None = node
+        while n is not None:
+            chain.append(n)
+            n = n.parent
+        chain.reverse()
+        stances: list[Contacts] = []
+        index: dict[tuple, int] = {}
+        steps: list[PlanStep] = []
+        robot = self.robot
+        for n in chain[1:]:
+            for contacts, path in n.steps:
+                key = stance_key(contacts)
+                if key not in index:
+                    index[key] = len(stances)
+                    stances.append(contacts)
+                steps.append(PlanStep(index[key], [robot.to_q(x) for x in path]))
+        if not steps:  # the start already satisfies the goal
+            key = stance_key(chain[0].contacts)
+            stances.append(chain[0].contacts)
+            steps.append(PlanStep(0, [robot.to_q(chain[0].x)]))
+        stats["stance_changes"] = max(0, len(steps) - 1)
+        return Plan(
+            robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
+            gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in self.terrain.holds],
+            limbs=dict(robot.limbs),
+            stances=[[{"limb": k, "hold": v} for k, v in sorted(s.items())] for s in stances],
+            steps=steps, boxes=[b.to_dict() for b in self.terrain.boxes],
+            package_dirs=robot.spec.package_dirs(),
+            srdf=str(robot.spec.srdf_path()) if robot.spec.srdf_path() else None,
+            ignored_pairs=[list(p) for p in robot.ignored_pairs],
+            resolution=self.settings.resolution, stats=stats)
+
+
+def plan_scenario(scenario: Scenario, settings: PlannerSettings | None = None, **kwargs: Any
+                  ) -> PlanResult:
+    """Plan a scenario: ``planner.plan_scenario(robots.load_scenario("climber-wall"))``."""
+    return StancePlanner(scenario, settings, **kwargs).solve()
+
+
+__all__ = [
+    "GoalHeuristic",
+    "PlanResult",
+    "PlannerSettings",
+    "StancePlanner",
+    "math",
+    "plan_scenario",
+]
