@@ -14,6 +14,9 @@ $(STAMP): pyproject.toml constraints.txt
 	@touch $(STAMP)
 
 demo: $(STAMP)
+	$(BIN)/stanceplan plan climber-wall --time-limit 120 --seed 1 \
+		--out results/demo/plan.json --plot results/demo/cm_track.png
+	$(BIN)/stanceplan verify results/demo/plan.json
 	$(BIN)/stanceplan region experiments/stances/tripod_steep.json --linearized 6 \
 		--json results/demo/region.json --plot results/demo/region.png
 

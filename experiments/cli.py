@@ -124,6 +124,33 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--holds", action="store_true", help="list every hold")
     scen_sub.add_parser("list", help="list the shipped scenarios")
 
+    plan = sub.add_parser("plan", help="plan a scenario (stance-graph search with OMPL)",
+                          description="Plan a scenario: best-first search over the stance graph, "
+                          "one-step motions with OMPL on each stance's constraint manifold, every "
+                          "posture in exact static equilibrium (TEST-SAMPLE by default). Exits 0 "
+                          "with a plan, 1 when none was found in time, 2 on bad input.")
+    plan.add_argument("scenario", help="a shipped scenario name or a .toml/.json file")
+    plan.add_argument("--time-limit", type=_positive_float("--time-limit"), default=60.0,
+                      metavar="S", help="search time limit in seconds (default 60)")
+    plan.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    plan.add_argument("--equilibrium", default="test-sample",
+                      choices=("test-sample", "socp", "project", "polygon", "linear"),
+                      help="equilibrium test of the validity checker (default test-sample)")
+    plan.add_argument("--planner", default="KPIECE1",
+                      choices=("KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1"),
+                      help="OMPL planner for one-step motions (default KPIECE1)")
+    plan.add_argument("--resolution", type=_positive_float("--resolution"), default=0.05,
+                      help="largest step between path configurations, m or rad (default 0.05)")
+    plan.add_argument("--heuristic-weight", type=_nonnegative_float("--heuristic-weight"),
+                      default=2.0, help="w in f = stance changes + w·h (default 2)")
+    plan.add_argument("--no-guided", action="store_true",
+                      help="sample transitions at random instead of at CM targets inside the "
+                      "support region")
+    plan.add_argument("--out", metavar="plan.json", help="write the plan here")
+    plan.add_argument("--plot", metavar="OUT.png",
+                      help="draw the CM track over each stance's support region")
+    plan.add_argument("--quiet", action="store_true", help="no progress lines")
+
     verify = sub.add_parser("verify", help="re-check a plan independently",
                             description="Re-check every configuration of a plan with Pinocchio "
                             "and a fresh SOCP (8) per configuration: contacts, joint limits, "
@@ -337,6 +364,43 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plan(args: argparse.Namespace) -> int:
+    """``stanceplan plan``."""
+    from planner import GoalHeuristic, PlannerSettings, StancePlanner
+    from robots import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    settings = PlannerSettings(time_limit=args.time_limit, seed=args.seed,
+                               equilibrium=args.equilibrium, planner=args.planner,
+                               resolution=args.resolution, guided=not args.no_guided)
+    heuristic = GoalHeuristic(scenario.goal, weight=args.heuristic_weight)
+    progress = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    if args.out:
+        _ensure_parent(args.out)
+    print(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
+          f"seed {args.seed}, equilibrium {args.equilibrium}", file=sys.stderr)
+    result = StancePlanner(scenario, settings, heuristic=heuristic, progress=progress).solve()
+    s = result.stats
+    eq = s["equilibrium"]
+    search = s["search"]
+    print(f"{'found' if result.found else 'no plan'}: {result.message}; "
+          f"{s.get('stance_changes', s.get('best_stance_changes', 0))} stance changes, "
+          f"{search['time_total']:.1f} s; validity checks {s['validity']['checks']}, "
+          f"CM queries {eq['queries']}, SOCPs {eq['socps']} ({100 * eq['socp_fraction']:.2f} %), "
+          f"transitions tried {search['transitions_tried']}, failed "
+          f"{search['transitions_failed']}")
+    if result.plan is not None and args.out:
+        result.plan.save(args.out)
+        print(f"plan: {args.out}")
+    if result.plan is not None and args.plot:
+        from .plan_plots import plot_cm_track
+
+        _ensure_parent(args.plot)
+        plot_cm_track(result.plan, args.plot)
+        print(f"plot: {args.plot}")
+    return 0 if result.found else 1
+
+
 def cmd_verify(args: argparse.Namespace) -> int:
     """``stanceplan verify``."""
     from planner import Plan, verify_plan
@@ -355,7 +419,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"region": cmd_region, "test": cmd_test, "experiment": cmd_experiment,
-            "robots": cmd_robots, "scenario": cmd_scenario, "verify": cmd_verify}
+            "robots": cmd_robots, "scenario": cmd_scenario, "verify": cmd_verify,
+            "plan": cmd_plan}
 
 
 def _is_robot_error(exn: BaseException) -> bool:

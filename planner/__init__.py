@@ -1,8 +1,10 @@
-"""Stance-graph motion planning under exact static-equilibrium constraints.
+"""Stance-graph motion planning under exact static-equilibrium constraints (Bretl, IJRR 2006).
 
-This package holds the parts of the planner that are in place: interchangeable equilibrium
-backends for the validity checker (:mod:`planner.equilibrium_backends`), the plan file
-(:mod:`planner.plan`) and its independent verification (:mod:`planner.verify`). Depends on
+:func:`plan_scenario` / :class:`StancePlanner` search the stance graph best-first
+(:mod:`planner.search`), plan each one-step motion with OMPL on the stance's constraint
+manifold (:mod:`planner.one_step`), and validate postures with :class:`StanceValidity`
+(joint limits, equilibrium through interchangeable per-stance backends, collisions). Plans are
+files (:mod:`planner.plan`) that :func:`verify_plan` re-checks independently. Depends on
 :mod:`equilibrium` and :mod:`robots`.
 """
 
@@ -19,7 +21,10 @@ from .equilibrium_backends import (
     make_backend,
 )
 from .exceptions import PlanFileError, PlannerError, UnknownBackend
-from .plan import Plan, PlanStep
+from .one_step import OneStepResult, plan_one_step
+from .plan import Plan, PlanStep, configuration_distance
+from .search import GoalHeuristic, PlannerSettings, PlanResult, StancePlanner, plan_scenario
+from .validity import StanceValidity, ValidityStats
 from .verify import VerifyReport, verify_plan
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -27,17 +32,27 @@ logging.getLogger(__name__).addHandler(logging.NullHandler())
 __all__ = [
     "BACKENDS",
     "EquilibriumBackend",
+    "GoalHeuristic",
     "LinearBackend",
+    "OneStepResult",
     "Plan",
     "PlanFileError",
+    "PlanResult",
     "PlanStep",
     "PlannerError",
+    "PlannerSettings",
     "PolygonBackend",
     "ProjectBackend",
     "SocpBackend",
+    "StancePlanner",
+    "StanceValidity",
     "TestSampleBackend",
     "UnknownBackend",
+    "ValidityStats",
     "VerifyReport",
+    "configuration_distance",
     "make_backend",
+    "plan_one_step",
+    "plan_scenario",
     "verify_plan",
 ]

@@ -2,7 +2,8 @@
 
 Rebuilds the robot from the plan's URDF with Pinocchio alone and checks every configuration:
 contacts on their holds (m), joint limits (rad), collisions (self and the plan's boxes; the
-standing end bodies, and free end bodies within TOUCH_RADIUS of a hold, may touch the terrain), static equilibrium by a fresh SOCP (8) at its CM (a new
+standing end bodies, and free end bodies within TOUCH_RADIUS of a hold, may touch the
+terrain), static equilibrium by a fresh SOCP (8) at its CM (a new
 Clarabel problem per stance, no cache), and continuity: consecutive configurations at most the
 plan's resolution apart, consecutive steps sharing their boundary configuration.
 """

@@ -1,0 +1,135 @@
+"""The planner: validity checking, one-step plans on the manifold, a short multi-step plan."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from experiments.cli import main
+from planner import (
+    GoalHeuristic,
+    PlannerSettings,
+    StancePlanner,
+    make_backend,
+    plan_one_step,
+    verify_plan,
+)
+from robots import Goal, find_start_configuration, load_scenario, project, region_target
+from robots.kinematics import PROJECTION_TOLERANCE
+
+
+@pytest.fixture(scope="module")
+def wall():
+    sc = load_scenario("climber-wall")
+    q0, _ = find_start_configuration(sc)
+    return sc, q0
+
+
+def test_the_checker_rejects_a_cm_outside_the_region_and_accepts_one_inside(wall):
+    sc, q0 = wall
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    validity = planner.validity(sc.start_stance)
+    kin = planner.kinematics(sc.start_stance)
+    x0 = sc.robot().to_x(q0)
+    assert validity(x0)
+    cache = planner.guide_cache(sc.start_stance)
+    outside = project(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.5, 0.0]),
+                      max_iterations=300)
+    assert outside.success
+    assert not cache.contains(kin.com(outside.x)[:2])
+    before = validity.stats.equilibrium_failures
+    assert not validity(outside.x)
+    assert validity.stats.equilibrium_failures == before + 1
+
+
+def test_the_cache_is_per_stance_and_reused_across_one_step_queries(wall):
+    sc, q0 = wall
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    v1 = planner.validity(sc.start_stance)
+    assert planner.validity(dict(sc.start_stance)) is v1
+    key = v1.key
+    tester = planner.backend.tester(key, v1.stance)
+    kin = planner.kinematics(sc.start_stance)
+    x0 = sc.robot().to_x(q0)
+    cache = planner.guide_cache(sc.start_stance)
+    for shift in (0.01, -0.01):
+        goal = project(kin, x0, com_target=region_target(cache, near=kin.com(x0)[:2] + shift,
+                                                         refine=None)).x
+        plan_one_step(kin, v1, x0, goal, time_limit=5.0)
+    assert planner.backend.tester(key, v1.stance) is tester
+    assert planner.backend.stats.stances == 1
+
+
+def test_a_one_step_plan_stays_on_the_manifold_and_valid(wall):
+    sc, q0 = wall
+    planner = StancePlanner(sc, PlannerSettings(seed=3))
+    kin = planner.kinematics(sc.start_stance)
+    validity = planner.validity(sc.start_stance)
+    x0 = sc.robot().to_x(q0)
+    target = kin.com(x0)[:2] + np.array([0.0, 0.06])
+    goal = project(kin, x0, com_target=target, max_iterations=200)
+    assert goal.success and validity(goal.x)
+    res = plan_one_step(kin, validity, x0, goal.x, time_limit=10.0, resolution=0.05)
+    assert res.path is not None
+    for x in res.path:
+        assert np.max(np.abs(kin.residual(x))) <= 10 * PROJECTION_TOLERANCE
+        assert validity(x)
+    assert np.allclose(res.path[0], x0) and np.allclose(res.path[-1], goal.x)
+
+
+def test_a_short_multi_step_plan_is_found_and_verified(wall, tmp_path):
+    sc, q0 = wall
+    z0 = sc.robot().com(q0)[2]
+    sc.goal = Goal(cm_min=(-10.0, -10.0, z0 + 0.1))
+    result = StancePlanner(sc, PlannerSettings(time_limit=60, seed=1)).solve(q0)
+    assert result.found, result.message
+    plan = result.plan
+    assert plan.stance_changes >= 2
+    report = verify_plan(plan)
+    assert report.ok, report.failures[:5]
+    eq = result.stats["equilibrium"]
+    assert eq["socp_fraction"] < 0.05  # most CM queries need no SOCP
+    path = tmp_path / "plan.json"
+    plan.save(path)
+    assert main(["verify", str(path)]) == 0
+
+
+def test_an_impossible_goal_ends_with_exit_1_within_its_time_limit(tmp_path, capsys):
+    text = (load_scenario("climber-wall").source or "")
+    src = open(text).read().replace("cm_min = [-10.0, -10.0, 1.3]", "cm_min = [-10.0, -10.0, 9.0]")
+    path = tmp_path / "far.toml"
+    path.write_text(src)
+    t0 = time.perf_counter()
+    code = main(["plan", str(path), "--time-limit", "8", "--quiet"])
+    elapsed = time.perf_counter() - t0
+    assert code == 1
+    assert elapsed < 8 + 15  # start search + one running one-step call at most
+    assert "no plan" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [
+    ["plan", "no-such-scenario"], ["plan", "climber-wall", "--equilibrium", "magic"],
+    ["plan", "climber-wall", "--time-limit", "-1"], ["plan"],
+    ["plan", "climber-wall", "--planner", "Dijkstra"],
+])
+def test_bad_plan_arguments_give_one_error_line_and_exit_2(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1
+
+
+def test_the_heuristic_is_the_users_to_change(wall):
+    sc, q0 = wall
+    calls = []
+
+    def h(robot, terrain, contacts, q):
+        calls.append(1)
+        return 0.0
+
+    planner = StancePlanner(sc, PlannerSettings(time_limit=1, seed=0), heuristic=h)
+    assert planner.heuristic is h
+    default = GoalHeuristic(sc.goal)
+    assert default(sc.robot(), sc.terrain, sc.start_stance, q0) > 0
+    assert make_backend("test-sample").name == "test-sample"
