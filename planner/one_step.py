@@ -134,7 +134,7 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
     ob, og, _ = _ompl()
     n = robot.n_coordinates
 
-    class Closure(ob.Constraint):
+    class Closure(ob.Constraint):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__(n, kin.codimension, CONSTRAINT_TOLERANCE)
 

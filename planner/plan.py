@@ -35,7 +35,7 @@ def configuration_distance(q1: np.ndarray, q2: np.ndarray) -> float:
     (m), the base rotation angle (rad) and any joint's change (rad or m)."""
     dp = float(np.max(np.abs(q2[:3] - q1[:3])))
     c = abs(float(np.dot(q1[3:7], q2[3:7])) / (np.linalg.norm(q1[3:7]) * np.linalg.norm(q2[3:7])))
-    angle = 2.0 * math.acos(min(1.0, c))
+    angle = 2.0 * math.acos(min(1.0, float(c)))
     dj = float(np.max(np.abs(q2[7:] - q1[7:]))) if len(q1) > 7 else 0.0
     return max(dp, angle, dj)
 

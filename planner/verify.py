@@ -79,9 +79,10 @@ def verify_plan(plan: Plan) -> VerifyReport:
     if plan.srdf:
         pin.removeCollisionPairs(model, cmodel, plan.srdf)
     names = {g.name: k for k, g in enumerate(cmodel.geometryObjects)}
-    for a, b in plan.ignored_pairs:  # self pairs the planner does not check (listed)
-        if a in names and b in names:
-            pair = pin.CollisionPair(min(names[a], names[b]), max(names[a], names[b]))
+    for first, second in plan.ignored_pairs:  # self pairs the planner does not check
+        if first in names and second in names:
+            i, j = sorted((names[first], names[second]))
+            pair = pin.CollisionPair(i, j)
             if cmodel.existCollisionPair(pair):
                 cmodel.removeCollisionPair(pair)
     robot_geoms = list(range(cmodel.ngeoms))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,8 +98,9 @@ def test_a_short_multi_step_plan_is_found_and_verified(wall, tmp_path):
 
 
 def test_an_impossible_goal_ends_with_exit_1_within_its_time_limit(tmp_path, capsys):
-    text = (load_scenario("climber-wall").source or "")
-    src = open(text).read().replace("cm_min = [-10.0, -10.0, 1.3]", "cm_min = [-10.0, -10.0, 9.0]")
+    source = Path(load_scenario("climber-wall").source or "")
+    src = source.read_text().replace("cm_min = [-10.0, -10.0, 1.3]",
+                                     "cm_min = [-10.0, -10.0, 9.0]")
     path = tmp_path / "far.toml"
     path.write_text(src)
     t0 = time.perf_counter()
