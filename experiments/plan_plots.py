@@ -18,6 +18,7 @@ def cm_tracks(plan: Plan) -> list[np.ndarray]:
     """The CM (m) of every configuration, one array per step."""
     model = pin.buildModelsFromUrdf(plan.urdf, package_dirs=plan.package_dirs,
                                     root_joint=pin.JointModelFreeFlyer())[0]
+    # The CM does not depend on extra (massless) contact frames: none are needed here.
     data = model.createData()
     return [np.array([pin.centerOfMass(model, data, q) for q in step.path]) for step in plan.steps]
 

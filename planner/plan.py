@@ -11,6 +11,7 @@ The file is self-contained, so that anyone can check it with Pinocchio alone::
      "steps": [{"stance": 0, "path": [q, q, ...]}, ...],           # q: Pinocchio order
      "package_dirs": [...], "srdf": "/abs/path.srdf",              # to rebuild the model
      "ignored_pairs": [["link_a_0", "link_b_0"], ...],             # self pairs not checked
+     "extra_frames": {"name": {"parent": "frame", "offset": [x, y, z]}},  # contact frames
      "resolution": 0.05, "stats": {...}}
 
 q is (base position, base quaternion x y z w, joints in model order); consecutive steps share
@@ -68,6 +69,7 @@ class Plan:
     package_dirs: list[str] = field(default_factory=list)
     srdf: str | None = None
     ignored_pairs: list[list[str]] = field(default_factory=list)
+    extra_frames: dict[str, dict[str, Any]] = field(default_factory=dict)
     resolution: float = 0.05
     stats: dict[str, Any] = field(default_factory=dict)
 
@@ -88,7 +90,7 @@ class Plan:
                 "steps": [{"stance": s.stance, "path": [np.asarray(q).tolist() for q in s.path]}
                           for s in self.steps],
                 "package_dirs": self.package_dirs, "srdf": self.srdf,
-                "ignored_pairs": self.ignored_pairs,
+                "ignored_pairs": self.ignored_pairs, "extra_frames": self.extra_frames,
                 "resolution": self.resolution, "stats": self.stats}
 
     def save(self, path: str | Path) -> None:
@@ -154,6 +156,7 @@ class Plan:
                        package_dirs=[str(d) for d in data.get("package_dirs", [])],
                        srdf=data.get("srdf"),
                        ignored_pairs=[list(p) for p in data.get("ignored_pairs", [])],
+                       extra_frames=dict(data.get("extra_frames", {})),
                        resolution=resolution,
                        stats=dict(data["stats"]))
         except PlanFileError:

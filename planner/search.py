@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from equilibrium import Stance, TestSampleCache
+from equilibrium import Stance, TestSampleCache, points_in_convex_polygon
 from robots import (
     CollisionChecker,
     Goal,
@@ -47,6 +47,16 @@ from .validity import StanceValidity, ValidityStats, stance_key
 log = logging.getLogger(__name__)
 
 Contacts = dict[str, int]
+
+CM_TARGET_INSET: float = 0.03
+"""How far (m) a CM target is placed inside the region beyond its point nearest the CM."""
+
+CM_TARGET_SPREAD: float = 0.04
+"""Standard deviation (m) of the further CM targets around the first."""
+
+HOLD_DISTANCE_WEIGHT: float = 0.5
+"""Weight (dimensionless) of a hold's distance from the limb's end-effector when candidate
+holds are ordered; their progress towards the goal (m) counts with weight 1."""
 
 
 @dataclass
@@ -110,6 +120,7 @@ class SearchStats:
     time_one_step: float = 0.0
     one_step_calls: int = 0
     one_step_failures: int = 0
+    restarts: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -200,21 +211,30 @@ class StancePlanner:
 
     # ------------------------------------------------------------------ sampling
     def _cm_targets(self, contacts: Contacts, near: np.ndarray, count: int) -> list[np.ndarray]:
-        """CM targets inside the region of ``contacts``: nearest to ``near`` first, then
-        random points of the inner polygon."""
+        """CM targets inside the inner polygon of ``contacts``'s cache, close to ``near``: the
+        polygon's point nearest to it moved CM_TARGET_INSET inwards, then random points
+        around it (spread CM_TARGET_SPREAD) that lie inside the polygon."""
         cache = self.guide_cache(contacts)
-        try:
-            first = region_target(cache, near=near, inset=0.3, refine=None)
-        except Exception:  # empty region
-            return []
+        cache.approx.initialize()
+        cache._pair = cache.approx.pair
         inner = cache.inner
+        if len(inner) < 3:
+            return []
+        centre = inner.mean(axis=0)
+        if cache.contains(near):
+            first = np.asarray(near, dtype=float)
+        else:
+            first = region_target(cache, near=near, inset=0.0, refine=None)
+            d = centre - first
+            first = first + d * min(1.0, CM_TARGET_INSET / max(float(np.linalg.norm(d)), 1e-12))
         out = [first]
-        if len(inner) >= 3:
-            centre = inner.mean(axis=0)
-            for _ in range(count - 1):
-                w = self.rng.dirichlet(np.ones(len(inner)))
-                p = w @ inner
-                out.append(p + 0.3 * (centre - p))
+        tries = 0
+        while len(out) < count - 1 and tries < 20 * count:
+            tries += 1
+            p = first + self.rng.normal(0.0, CM_TARGET_SPREAD, 2)
+            if points_in_convex_polygon(p[None, :], inner)[0]:
+                out.append(p)
+        out.append(first + 0.3 * (centre - first))  # a deeper one, for a firmer stance
         return out
 
     def _sample(self, kin: StanceKinematics, x_from: np.ndarray, check: StanceValidity,
@@ -273,6 +293,7 @@ class StancePlanner:
         """Candidate holds for ``limb``: within reach, best heuristic first."""
         used = set(contacts.values())
         cands = candidate_holds(self.robot, self.terrain, q, limb, used)
+        here = self.robot.limb_positions(q)[limb]
         scored = []
         for h in cands:
             new = {k: v for k, v in contacts.items() if k != limb}
@@ -288,7 +309,9 @@ class StancePlanner:
                 target = self.terrain.hold(goal.hold or 0).r
                 score = float(np.linalg.norm(self._holds[h] - target)) if limb == goal.limb \
                     else float(np.linalg.norm(pts.mean(axis=0) - target))
-            scored.append((score, h))
+            # Prefer progress towards the goal, then short reaches.
+            scored.append((score + HOLD_DISTANCE_WEIGHT * float(np.linalg.norm(
+                self._holds[h] - here)), h))
         scored.sort()
         return [h for _, h in scored[: self.settings.holds_per_limb]]
 
@@ -346,7 +369,7 @@ class StancePlanner:
                     yield _Node(new, t2, node.g + 2, node,
                                 [(dict(node.contacts), path_a), (rest, path_b)])
             else:
-                for hold in self._ordered_holds(q, limb, node.contacts)[:3]:
+                for hold in self._ordered_holds(q, limb, node.contacts):
                     key = (stance_key(node.contacts), limb, hold)
                     if key in self._failed:
                         continue
@@ -381,7 +404,15 @@ class StancePlanner:
         generators: dict[int, Iterator[_Node]] = {}
         closed: set[tuple] = set()
         best = start
-        while frontier and time.perf_counter() < deadline:
+        while time.perf_counter() < deadline:
+            if not frontier:
+                # Every transition sampled so far failed: restart from the start with fresh
+                # samples (sampling is random, so a new round may succeed).
+                self.stats.restarts += 1
+                self._failed.clear()
+                closed.clear()
+                generators.clear()
+                frontier = [_Entry(self._f(start), next(counter), start)]
             entry = heapq.heappop(frontier)
             node = entry.node
             if id(node) not in generators:
@@ -407,8 +438,7 @@ class StancePlanner:
             if self._goal_reached(child):
                 return self._result(child, started, "goal reached")
             heapq.heappush(frontier, _Entry(self._f(child), next(counter), child))
-        reason = "time limit reached" if frontier else "no transition left to try"
-        return self._result(None, started, reason, best)
+        return self._result(None, started, "time limit reached", best)
 
     def _h(self, node: _Node) -> float:
         return float(self.heuristic(self.robot, self.terrain, node.contacts,
@@ -451,10 +481,14 @@ class StancePlanner:
                     index[key] = len(stances)
                     stances.append(contacts)
                 steps.append(PlanStep(index[key], [robot.to_q(x) for x in path]))
-        if not steps:  # the start already satisfies the goal
-            key = stance_key(chain[0].contacts)
-            stances.append(chain[0].contacts)
-            steps.append(PlanStep(0, [robot.to_q(chain[0].x)]))
+        # The plan ends standing in the final stance (one configuration), so that every stance
+        # change appears as a change of step.
+        final = chain[-1]
+        key = stance_key(final.contacts)
+        if key not in index:
+            index[key] = len(stances)
+            stances.append(final.contacts)
+        steps.append(PlanStep(index[key], [robot.to_q(final.x)]))
         stats["stance_changes"] = max(0, len(steps) - 1)
         return Plan(
             robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
@@ -465,6 +499,8 @@ class StancePlanner:
             package_dirs=robot.spec.package_dirs(),
             srdf=str(robot.spec.srdf_path()) if robot.spec.srdf_path() else None,
             ignored_pairs=[list(p) for p in robot.ignored_pairs],
+            extra_frames={name: {"parent": parent, "offset": list(offset)}
+                          for name, (parent, offset) in robot.spec.extra_frames.items()},
             resolution=self.settings.resolution, stats=stats)
 
 

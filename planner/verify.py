@@ -74,6 +74,11 @@ def verify_plan(plan: Plan) -> VerifyReport:
     """Check every configuration of ``plan``; see the module docstring."""
     model, cmodel, _ = pin.buildModelsFromUrdf(plan.urdf, package_dirs=plan.package_dirs,
                                                root_joint=pin.JointModelFreeFlyer())
+    for name, spec in plan.extra_frames.items():  # contact frames the URDF does not have
+        parent = model.getFrameId(spec["parent"])
+        pf = model.frames[parent]
+        model.addFrame(pin.Frame(name, pf.parentJoint, parent, pf.placement * pin.SE3(
+            np.eye(3), np.array(spec["offset"], dtype=float)), pin.FrameType.OP_FRAME))
     data = model.createData()
     cmodel.addAllCollisionPairs()
     if plan.srdf:

@@ -29,7 +29,8 @@ class RobotSpec:
     reference: str | None
     own: bool = False
     description: str = ""
-    base_height: float = field(default=0.0)
+    extra_frames: dict[str, tuple[str, tuple[float, float, float]]] = field(default_factory=dict)
+    """Contact frames added to the model: name → (parent frame, offset in its frame, m)."""
 
     def data_folder(self) -> Path:
         """Folder the relative paths start from."""
@@ -69,8 +70,12 @@ CATALOG: dict[str, RobotSpec] = {
                   "standing", description="ODRI Solo-12 quadruped (2.5 kg)"),
         RobotSpec("talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf",
                   {"left_foot": "left_sole_link", "right_foot": "right_sole_link",
-                   "left_hand": "gripper_left_base_link",
-                   "right_hand": "gripper_right_base_link"},
-                  "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)"),
+                   "left_hand": "left_hand_contact", "right_hand": "right_hand_contact"},
+                  "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)",
+                  # The hands touch with their fingertips, 12 cm beyond the gripper's base.
+                  extra_frames={
+                      "left_hand_contact": ("gripper_left_base_link", (0.0, 0.017, -0.122)),
+                      "right_hand_contact": ("gripper_right_base_link", (0.0, 0.017, -0.122)),
+                  }),
     )
 }

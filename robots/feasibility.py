@@ -114,9 +114,9 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0,
             x0[3:6] += rng.normal(0, 0.1, 3)
             x0[6:] += rng.normal(0, 0.3, robot.n_joints)
         target = None
-        for _ in range(2):  # as projected; then with the CM pulled into the region
-            res = project(kin, x0, com_target=target, posture=posture, posture_gain=0.1,
-                          max_iterations=200)
+        for gain in (0.1, 0.3):  # as projected; then with the CM pulled into the region
+            res = project(kin, x0, com_target=target, posture=posture, posture_gain=gain,
+                          max_iterations=300)
             if not res.success:
                 break
             q = robot.to_q(res.x)

@@ -45,6 +45,8 @@ class Robot:
             raise ModelDataError(f"{spec.name}: cannot build from {urdf}: {exn}") from exn
         if self.model.nq != self.model.nv + 1:
             raise ModelDataError(f"{spec.name}: only revolute/prismatic joints are supported")
+        for name, (parent, offset) in spec.extra_frames.items():
+            add_contact_frame(self.model, name, parent, offset)
         self.data = self.model.createData()
         self.limbs = dict(spec.limbs)
         self.limb_frames: dict[str, int] = {}
@@ -177,6 +179,18 @@ class Robot:
     def __repr__(self) -> str:
         return (f"Robot({self.name!r}, {self.n_joints} joints, {self.mass:.2f} kg, "
                 f"limbs={list(self.limbs)})")
+
+
+def add_contact_frame(model: pin.Model, name: str, parent: str,
+                      offset: tuple[float, float, float] | list[float]) -> int:
+    """Add an operational frame ``name`` at ``offset`` (m) in frame ``parent``; its id."""
+    if not model.existFrame(parent):
+        raise ModelDataError(f"no frame {parent!r} to attach {name!r} to")
+    pid = model.getFrameId(parent)
+    pf = model.frames[pid]
+    placement = pf.placement * pin.SE3(np.eye(3), np.asarray(offset, dtype=float))
+    return model.addFrame(pin.Frame(name, pf.parentJoint, pid, placement,
+                                    pin.FrameType.OP_FRAME))
 
 
 _CACHE: dict[str, Robot] = {}

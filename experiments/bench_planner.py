@@ -1,0 +1,122 @@
+"""Planning benchmark: scenarios × seeds × equilibrium backends, every plan verified.
+
+``python -m experiments.bench_planner [--out DIR] [--quick] [--seeds N] [--time-limit S]``
+plans each scenario from N seeds with each backend (TEST-SAMPLE, one SOCP per query,
+PROJECT, support polygon, linearised 6-sided), re-checks every found plan with
+:func:`planner.verify_plan`, and reports per (scenario, backend): success rate, stance
+changes, planning time, time in the equilibrium test and in whole validity checks, the
+fraction of CM queries that needed an SOCP, and how many plans fail verification. The same
+seeds are used for every backend, in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from experiments.paper.table import write_csv
+from planner import PlannerSettings, StancePlanner, verify_plan
+from robots import find_start_configuration, load_scenario
+
+SCENARIOS = ("climber-wall", "hyq-slope", "talos-wall-lean")
+BACKENDS = ("test-sample", "socp", "project", "polygon", "linear")
+
+
+def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path) -> dict[str, Any]:
+    """Plan once; the row of the table."""
+    scenario = load_scenario(name)
+    q0, _ = find_start_configuration(scenario, seed=seed)
+    planner = StancePlanner(scenario, PlannerSettings(time_limit=time_limit, seed=seed,
+                                                      equilibrium=backend))
+    t0 = time.perf_counter()
+    result = planner.solve(q0)
+    elapsed = time.perf_counter() - t0
+    eq = result.stats["equilibrium"]
+    row: dict[str, Any] = {
+        "scenario": name, "backend": backend, "seed": seed, "found": result.found,
+        "time_s": elapsed, "stance_changes": result.stats.get("stance_changes"),
+        "validity_checks": result.stats["validity"]["checks"],
+        "equilibrium_time_s": eq["time_s"], "cm_queries": eq["queries"], "socps": eq["socps"],
+        "socp_fraction": eq["socp_fraction"], "message": result.message}
+    if result.plan is not None:
+        path = out / f"{name}_{backend}_{seed}.json"
+        result.plan.save(path)
+        report = verify_plan(result.plan)
+        row.update(verified=report.ok, not_in_equilibrium=report.not_in_equilibrium,
+                   collisions=report.collisions, configurations=report.configurations,
+                   plan=str(path))
+    return row
+
+
+def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (scenario, backend)."""
+    out = []
+    keys = sorted({(r["scenario"], r["backend"]) for r in rows},
+                  key=lambda k: (SCENARIOS.index(k[0]) if k[0] in SCENARIOS else 99,
+                                 BACKENDS.index(k[1])))
+    for scen, backend in keys:
+        rs = [r for r in rows if r["scenario"] == scen and r["backend"] == backend]
+        found = [r for r in rs if r["found"]]
+        out.append({
+            "scenario": scen, "backend": backend, "runs": len(rs),
+            "success_rate": len(found) / len(rs),
+            "median_time_s": statistics.median(r["time_s"] for r in found) if found else None,
+            "median_stance_changes": statistics.median(r["stance_changes"] for r in found)
+            if found else None,
+            "equilibrium_us_per_query": 1e6 * sum(r["equilibrium_time_s"] for r in rs)
+            / max(1, sum(r["cm_queries"] for r in rs)),
+            "socp_fraction": sum(r["socps"] for r in rs) / max(1, sum(r["cm_queries"] for r in rs)),
+            "plans_failing_verify": sum(1 for r in found if not r.get("verified")),
+            "postures_not_in_equilibrium": sum(r.get("not_in_equilibrium", 0) for r in found),
+        })
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; writes planning.csv, planning_summary.csv/.md."""
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench_planner")
+    parser.add_argument("--out", default="results/bench_planner")
+    parser.add_argument("--quick", action="store_true", help="one seed, climber-wall, short")
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--time-limit", type=float, default=120.0)
+    parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
+    parser.add_argument("--backends", nargs="*", default=list(BACKENDS))
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = range(1, 2) if args.quick else range(1, args.seeds + 1)
+    scenarios = ["climber-wall"] if args.quick else args.scenarios
+    backends = ["test-sample", "polygon"] if args.quick else args.backends
+    limit = 30.0 if args.quick else args.time_limit
+    rows = []
+    total = len(scenarios) * len(backends) * len(seeds)
+    for scen in scenarios:
+        for seed in seeds:
+            for backend in backends:
+                row = run_one(scen, backend, seed, limit, out)
+                rows.append(row)
+                print(f"[{len(rows)}/{total}] {scen} {backend} seed {seed}: "
+                      f"{'found' if row['found'] else 'none'} in {row['time_s']:.1f} s, "
+                      f"{row['stance_changes']} changes, verified {row.get('verified')}",
+                      file=sys.stderr, flush=True)
+                write_csv(out / "planning.csv", rows)
+    summary = summarise(rows)
+    write_csv(out / "planning_summary.csv", summary)
+    cols = list(summary[0]) if summary else []
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in summary:
+        lines.append("| " + " | ".join(f"{v:.3g}" if isinstance(v, float) else str(v)
+                                        for v in r.values()) + " |")
+    (out / "planning_summary.md").write_text("\n".join(lines) + "\n")
+    (out / "planning.json").write_text(json.dumps(rows, indent=1, default=str))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
