@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from .approximation import RegionApproximation, RegionStatus, check_eps
-from .friction_models import FrictionModel
+from .exceptions import InvalidParameter
+from .friction_models import FrictionModel, FrictionPyramid
 from .polygons import polygon_area
 from .stance import Stance
 from .tolerances import DEFAULT_PROJECT_RELATIVE_EPS
@@ -98,6 +99,9 @@ def project(stance: Stance, eps: float | None = None, *, friction: FrictionModel
         eps = DEFAULT_PROJECT_RELATIVE_EPS * (approx.gap() + polygon_area(approx.inner_vertices()))
         eps = eps if eps > 0 else 1.0
     eps = check_eps(eps, allow_zero=True)
+    if eps == 0.0 and not isinstance(approx.friction, FrictionPyramid):
+        raise InvalidParameter("eps", eps, "positive for the exact friction cone (the region is "
+                               "then not a polygon; eps = 0 is for polyhedral models)")
     converged = approx.refine_to(eps, max_socps)
     inner = approx.inner_vertices()
     outer = approx.outer_vertices()

@@ -27,24 +27,28 @@ SCENARIOS = ("climber-wall", "hyq-slope", "talos-wall-lean")
 BACKENDS = ("test-sample", "socp", "project", "polygon", "linear")
 
 
-def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path) -> dict[str, Any]:
+def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path,
+            guided: bool = True) -> dict[str, Any]:
     """Plan once; the row of the table."""
     scenario = load_scenario(name)
     q0, _ = find_start_configuration(scenario, seed=seed)
     planner = StancePlanner(scenario, PlannerSettings(time_limit=time_limit, seed=seed,
-                                                      equilibrium=backend))
+                                                      equilibrium=backend, guided=guided))
     t0 = time.perf_counter()
     result = planner.solve(q0)
     elapsed = time.perf_counter() - t0
     eq = result.stats["equilibrium"]
     row: dict[str, Any] = {
-        "scenario": name, "backend": backend, "seed": seed, "found": result.found,
+        "scenario": name, "backend": backend, "guided": guided, "seed": seed,
+        "found": result.found,
+        "transitions_tried": result.stats["search"]["transitions_tried"],
+        "transitions_failed": result.stats["search"]["transitions_failed"],
         "time_s": elapsed, "stance_changes": result.stats.get("stance_changes"),
         "validity_checks": result.stats["validity"]["checks"],
         "equilibrium_time_s": eq["time_s"], "cm_queries": eq["queries"], "socps": eq["socps"],
         "socp_fraction": eq["socp_fraction"], "message": result.message}
     if result.plan is not None:
-        path = out / f"{name}_{backend}_{seed}.json"
+        path = out / f"{name}_{backend}{'' if guided else '_random'}_{seed}.json"
         result.plan.save(path)
         report = verify_plan(result.plan)
         row.update(verified=report.ok, not_in_equilibrium=report.not_in_equilibrium,
@@ -56,7 +60,7 @@ def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path) ->
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (scenario, backend)."""
     out = []
-    keys = sorted({(r["scenario"], r["backend"]) for r in rows},
+    keys = sorted({(r["scenario"], r["backend"]) for r in rows},  # one guided setting per run
                   key=lambda k: (SCENARIOS.index(k[0]) if k[0] in SCENARIOS else 99,
                                  BACKENDS.index(k[1])))
     for scen, backend in keys:
@@ -86,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-limit", type=float, default=120.0)
     parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
     parser.add_argument("--backends", nargs="*", default=list(BACKENDS))
+    parser.add_argument("--no-guided", action="store_true",
+                        help="sample transitions at random (to measure what guidance gives)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -98,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     for scen in scenarios:
         for seed in seeds:
             for backend in backends:
-                row = run_one(scen, backend, seed, limit, out)
+                row = run_one(scen, backend, seed, limit, out, guided=not args.no_guided)
                 rows.append(row)
                 print(f"[{len(rows)}/{total}] {scen} {backend} seed {seed}: "
                       f"{'found' if row['found'] else 'none'} in {row['time_s']:.1f} s, "

@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Compute the support region of a stance with PROJECT "
                             "(Bretl & Lall 2008, Fig. 3) and write it as JSON.")
     region.add_argument("stance", help="stance file (JSON)")
-    region.add_argument("--eps", type=_nonnegative_float("--eps"), default=None,
+    region.add_argument("--eps", type=_positive_float("--eps"), default=None,
                         help="area gap area(outer) - area(inner) to reach, m² (default "
                         f"{DEFAULT_PROJECT_RELATIVE_EPS:g} × the initial outer area)")
     region.add_argument("--json", metavar="OUT.json", help="write the region here "

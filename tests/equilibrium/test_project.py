@@ -234,6 +234,8 @@ def test_bad_parameters_are_typed_errors():
         project(s, math.nan)
     with pytest.raises(InvalidParameter):
         project(s, box_half_width=0.0)
+    with pytest.raises(InvalidParameter, match="polyhedral"):
+        project(s, 0.0)  # would never end on a curved region
 
 
 def test_theorem_1_bound_is_the_papers_formula():

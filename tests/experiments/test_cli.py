@@ -124,7 +124,7 @@ def test_bad_csv_rows_are_reported_with_their_line_number(tmp_path, capsys, name
     ["region"], ["region", "/nonexistent.json"], ["region", TRIPOD, "--eps", "-1"],
     ["region", TRIPOD, "--eps", "nan"], ["test", TRIPOD, "/nonexistent.csv"],
     ["test", TRIPOD, "x.csv", "--method", "magic"], ["frobnicate"], [],
-    ["region", TRIPOD, "--box", "0"],
+    ["region", TRIPOD, "--box", "0"], ["region", TRIPOD, "--eps", "0"],
 ])
 def test_bad_arguments_give_one_error_line_and_exit_2(capsys, argv):
     code, _out, err = run(argv, capsys)
