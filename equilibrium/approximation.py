@@ -32,6 +32,10 @@ from .tolerances import (
 
 log = logging.getLogger(__name__)
 
+MAX_BOX_FACTOR: float = 1e6
+"""Largest bounding-box half-width, in stance length scales: beyond it the normalised SOCP
+loses its precision."""
+
 INITIAL_DIRECTIONS: tuple[float, ...] = (math.pi / 2, math.pi / 2 + 2 * math.pi / 3,
                                          math.pi / 2 + 4 * math.pi / 3)
 """Angles (rad) of the three SOCPs that start the approximation (η0 = 3 edges)."""
@@ -110,6 +114,10 @@ class RegionApproximation:
         if isinstance(box_half_width, bool) or not isinstance(box_half_width, (int, float)) \
                 or not math.isfinite(box_half_width) or box_half_width <= 0:
             raise InvalidParameter("box_half_width", box_half_width, "positive and finite (m)")
+        if box_half_width > MAX_BOX_FACTOR * stance.length_scale:
+            raise InvalidParameter("box_half_width", box_half_width,
+                                   f"at most {MAX_BOX_FACTOR:g} × the stance's size "
+                                   f"({MAX_BOX_FACTOR * stance.length_scale:g} m)")
         self.stance: Stance | None = stance
         self.friction = friction or FrictionCone()
         self.box_half_width = float(box_half_width)
