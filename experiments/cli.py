@@ -142,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--resolution", type=_positive_float("--resolution"), default=0.05,
                       help="largest step between path configurations, m or rad (default 0.05)")
     plan.add_argument("--heuristic-weight", type=_nonnegative_float("--heuristic-weight"),
-                      default=2.0, help="w in f = stance changes + w·h (default 2)")
+                      default=4.0, help="w in f = stance changes + w·h (default 4)")
     plan.add_argument("--no-guided", action="store_true",
                       help="sample transitions at random instead of at CM targets inside the "
                       "support region")

@@ -71,7 +71,7 @@ class GoalHeuristic:
 
     goal: Goal
     advance: float = 0.05
-    weight: float = 2.0
+    weight: float = 4.0
 
     def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
         if self.goal.kind == "cm":
@@ -96,9 +96,10 @@ class PlannerSettings:
     equilibrium: str = "test-sample"
     planner: str = "KPIECE1"
     resolution: float = DEFAULT_RESOLUTION
-    step_time_limit: float = 3.0
+    step_time_limit: float = 1.5
     holds_per_limb: int = 6
     transition_samples: int = 6
+    random_samples: int = 2
     guided: bool = True
     max_contacts_removed_to: int = 3
 
@@ -256,7 +257,7 @@ class StancePlanner:
                 if res.success and check(res.x):
                     self.stats.guided_successes += 1
                     return res.x
-            for _ in range(self.settings.transition_samples):
+            for _ in range(self.settings.random_samples):
                 self.stats.random_samples += 1
                 res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
                                          rotation_spread=0.1, attempts=3)
