@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean chromium
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,8 +20,14 @@ demo: $(STAMP)
 	$(BIN)/stanceplan region experiments/stances/tripod_steep.json --linearized 6 \
 		--json results/demo/region.json --plot results/demo/region.png
 
-test: $(STAMP)
+test: $(STAMP) chromium
 	$(BIN)/python -m pytest
+
+# The browser tests render Meshcat pages in Debian's chromium (installed when missing, as root).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium \
+		 >/dev/null) || echo "chromium not installed: browser tests will be skipped"; }
 
 lint: $(STAMP)
 	$(BIN)/ruff check equilibrium robots planner experiments tests

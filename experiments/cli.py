@@ -149,7 +149,21 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--out", metavar="plan.json", help="write the plan here")
     plan.add_argument("--plot", metavar="OUT.png",
                       help="draw the CM track over each stance's support region")
+    plan.add_argument("--html", metavar="OUT.html",
+                      help="write the plan's animation as a self-contained Meshcat page")
     plan.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    view = sub.add_parser("view", help="show a scenario or a plan in Meshcat",
+                          description="Show a scenario (its start stance) or a plan (animated) in "
+                          "Meshcat: live on 127.0.0.1 until Ctrl-C, or as a static HTML page.")
+    view.add_argument("target", help="a scenario name or file, or a plan .json")
+    view.add_argument("--port", type=int, default=0, help="port of the live viewer (default: "
+                      "a free one)")
+    view.add_argument("--open", action="store_true", help="open the viewer in a browser")
+    view.add_argument("--html", metavar="OUT.html", help="write a self-contained page instead "
+                      "of serving")
+    view.add_argument("--speed", type=_positive_float("--speed"), default=1.0,
+                      help="plan animation speed, configurations per frame (default 1)")
 
     verify = sub.add_parser("verify", help="re-check a plan independently",
                             description="Re-check every configuration of a plan with Pinocchio "
@@ -392,6 +406,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")
+    if result.plan is not None and args.html:
+        from planner.view import Viewer
+
+        _ensure_parent(args.html)
+        viewer = Viewer(scenario)
+        viewer.animate(result.plan)
+        viewer.save_html(args.html)
+        print(f"html: {args.html}")
     if result.plan is not None and args.plot:
         from .plan_plots import plot_cm_track
 
@@ -399,6 +421,54 @@ def cmd_plan(args: argparse.Namespace) -> int:
         plot_cm_track(result.plan, args.plot)
         print(f"plot: {args.plot}")
     return 0 if result.found else 1
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``stanceplan view``."""
+    from planner import Plan
+    from planner.view import Viewer, scenario_from_plan
+    from robots import find_start_configuration, load_scenario
+
+    target = Path(args.target)
+    plan = None
+    if target.suffix.lower() == ".json" and target.exists():
+        try:
+            doc = json.loads(target.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError, OSError) as exn:
+            raise UsageError(f"{target}: cannot read: {exn}") from None
+        if isinstance(doc, dict) and "steps" in doc:
+            plan = Plan.load(target)
+    scenario = scenario_from_plan(plan) if plan is not None else load_scenario(args.target)
+    if not 0 <= args.port <= 65535:
+        raise UsageError(f"--port must be in 0..65535, got {args.port}")
+    viewer = Viewer(scenario, serve=args.html is None, port=args.port)
+    try:
+        if plan is not None:
+            frames = viewer.animate(plan, speed=args.speed)
+            what = f"plan: {len(plan.steps)} steps, {frames} frames"
+        else:
+            q, _ = find_start_configuration(scenario)
+            viewer.show(q, scenario.start_stance)
+            what = f"scenario {scenario.name}: start stance"
+        if args.html:
+            _ensure_parent(args.html)
+            viewer.save_html(args.html)
+            print(f"html: {args.html} ({what})")
+            return 0
+        print(f"viewer: {viewer.url} ({what}); Ctrl-C to stop", flush=True)
+        if args.open:
+            import webbrowser
+
+            webbrowser.open(viewer.url)
+        import time as _time
+
+        while True:
+            _time.sleep(3600)
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+        return 0
+    finally:
+        viewer.close()
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -420,7 +490,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 COMMANDS = {"region": cmd_region, "test": cmd_test, "experiment": cmd_experiment,
             "robots": cmd_robots, "scenario": cmd_scenario, "verify": cmd_verify,
-            "plan": cmd_plan}
+            "plan": cmd_plan, "view": cmd_view}
 
 
 def _is_robot_error(exn: BaseException) -> bool:
