@@ -142,3 +142,62 @@ def test_the_view_command_writes_a_page_and_rejects_bad_input(tmp_path, short_pl
     assert main(["view", "no-such-scenario", "--html", str(out)]) == 2
     assert capsys.readouterr().err.startswith("error: ")
     assert Path(out).exists()
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is installed by .ci/run")
+def test_the_three_js_scene_holds_the_robot_holds_and_region_in_the_browser(tmp_path,
+                                                                            short_plan):
+    playwright = pytest.importorskip("playwright.sync_api")
+    sc, plan = short_plan
+    viewer = Viewer(sc)
+    viewer.animate(plan, speed=4)
+    page_path = viewer.save_html(tmp_path / "plan.html")
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=[
+            "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader"])
+        page = browser.new_page()
+        page.goto(page_path.as_uri())
+        page.wait_for_function("window.stanceplan_commands !== undefined", timeout=60000)
+        names = set(page.evaluate(
+            "() => { const n = []; window.viewer.scene.traverse(o => n.push(o.name)); "
+            "return n; }"))
+        browser.close()
+    assert {"robot", "holds", "terrain", "plan_stances", "plan_cm"} <= names
+    assert "base_link_0" in names and "region_inner" in names and "h0" in names
+
+
+def test_the_live_view_command_prints_a_loopback_url_and_stops_on_ctrl_c(tmp_path):
+    import os
+    import signal
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.cli", "view", "climber-wall"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("viewer: http://127.0.0.1:"), line
+        url = line.split()[1]
+        port = int(url.split(":")[2].split("/")[0])
+        import tornado.ioloop
+        import tornado.websocket
+
+        async def drop() -> None:
+            conn = await tornado.websocket.websocket_connect(f"ws://127.0.0.1:{port}/")
+            await conn.read_message()
+            conn.close()
+
+        loop = tornado.ioloop.IOLoop(make_current=False)
+        for _ in range(3):
+            loop.run_sync(drop, timeout=10)
+        loop.close()
+        assert urllib.request.urlopen(url, timeout=5).status == 200
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=20)
+        assert proc.returncode == 0
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+    time.sleep(0.5)
+    with socket.socket() as s:
+        assert s.connect_ex(("127.0.0.1", port)) != 0  # nothing left listening
