@@ -164,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "of serving")
     view.add_argument("--speed", type=_positive_float("--speed"), default=1.0,
                       help="plan animation speed, configurations per frame (default 1)")
+    view.add_argument("--light", action="store_true",
+                      help="draw the robot as a stick figure instead of inlining its meshes "
+                      "(much smaller pages for mesh robots such as talos)")
 
     verify = sub.add_parser("verify", help="re-check a plan independently",
                             description="Re-check every configuration of a plan with Pinocchio "
@@ -441,7 +444,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     scenario = scenario_from_plan(plan) if plan is not None else load_scenario(args.target)
     if not 0 <= args.port <= 65535:
         raise UsageError(f"--port must be in 0..65535, got {args.port}")
-    viewer = Viewer(scenario, serve=args.html is None, port=args.port)
+    viewer = Viewer(scenario, serve=args.html is None, port=args.port, light=args.light)
     try:
         if plan is not None:
             frames = viewer.animate(plan, speed=args.speed)

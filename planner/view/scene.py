@@ -64,6 +64,49 @@ def _align_y(axis: np.ndarray) -> np.ndarray:
     return np.eye(3) + vx + vx @ vx * (1.0 / (1.0 + c))
 
 
+class _StickFigure:
+    """The robot drawn as one cylinder per link (joint to joint) and a sphere per joint: the
+    light alternative to inlining its meshes (a few kB instead of megabytes, at the cost of
+    looking like a stick figure). Mimics the part of Pinocchio's visualiser we use."""
+
+    RADIUS = 0.012
+
+    def __init__(self, robot, vis) -> None:
+        self.robot = robot
+        self.viewer = vis
+        self.data = robot.model.createData()
+        model = robot.model
+        self.links = [(int(model.parents[j]), j) for j in range(2, model.njoints)]
+        self.ends = list(robot.limb_frames.items())
+        for _parent, child in self.links:
+            length = float(np.linalg.norm(model.jointPlacements[child].translation))
+            vis["robot"]["links"][f"l{child}"].set_object(
+                g.Cylinder(max(length, 1e-3), self.RADIUS),
+                g.MeshLambertMaterial(color=0xCC7733))
+            vis["robot"]["joints"][f"j{child}"].set_object(
+                g.Sphere(1.3 * self.RADIUS), g.MeshLambertMaterial(color=0x333333))
+        for limb, _ in self.ends:
+            vis["robot"]["ends"][limb].set_object(g.Sphere(1.6 * self.RADIUS),
+                                                  g.MeshLambertMaterial(color=0x111111))
+        vis["robot"]["base"].set_object(g.Box([0.12, 0.12, 0.06]),
+                                        g.MeshLambertMaterial(color=0x335588))
+
+    def display(self, q: np.ndarray) -> None:
+        model, data, vis = self.robot.model, self.data, self.viewer
+        pin.framesForwardKinematics(model, data, q)
+        vis["robot"]["base"].set_transform(data.oMi[1].homogeneous)
+        for parent, child in self.links:
+            a, b = data.oMi[parent].translation, data.oMi[child].translation
+            T = np.eye(4)
+            if np.linalg.norm(b - a) > 1e-9:
+                T[:3, :3] = _align_y(b - a)
+            T[:3, 3] = 0.5 * (a + b)
+            vis["robot"]["links"][f"l{child}"].set_transform(T)
+            vis["robot"]["joints"][f"j{child}"].set_transform(_translation(b))
+        for limb, f in self.ends:
+            vis["robot"]["ends"][limb].set_transform(_translation(data.oMf[f].translation))
+
+
 def scenario_from_plan(plan: Plan) -> Scenario:
     """A scenario holding a plan's robot and terrain (for viewing a plan file)."""
     from robots import Box, Goal, Hold, Terrain
@@ -85,16 +128,21 @@ class Viewer:
         serve: start a live server on 127.0.0.1 (``port`` 0 picks a free one).
     """
 
-    def __init__(self, scenario: Scenario, *, serve: bool = False, port: int = 0):
+    def __init__(self, scenario: Scenario, *, serve: bool = False, port: int = 0,
+                 light: bool = False):
         self.scenario = scenario
         self.robot = scenario.robot()
         self.window = LocalWindow()
         self.vis = meshcat.Visualizer(window=self.window)
         self.url = self.window.serve(port) if serve else ""
-        self.viz = MeshcatVisualizer(self.robot.model, self.robot.collision_model,
-                                     self.robot.visual_model)
-        self.viz.initViewer(viewer=self.vis)
-        self.viz.loadViewerModel(rootNodeName="robot")
+        self.light = light
+        if light:
+            self.viz: MeshcatVisualizer | _StickFigure = _StickFigure(self.robot, self.vis)
+        else:
+            self.viz = MeshcatVisualizer(self.robot.model, self.robot.collision_model,
+                                         self.robot.visual_model)
+            self.viz.initViewer(viewer=self.vis)
+            self.viz.loadViewerModel(rootNodeName="robot")
         self._draw_terrain()
         self._stance_paths: list[str] = []
         self._region_cache: dict[tuple, tuple[np.ndarray, np.ndarray, TestSampleCache]] = {}

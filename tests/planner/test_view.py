@@ -201,3 +201,15 @@ def test_the_live_view_command_prints_a_loopback_url_and_stops_on_ctrl_c(tmp_pat
     time.sleep(0.5)
     with socket.socket() as s:
         assert s.connect_ex(("127.0.0.1", port)) != 0  # nothing left listening
+
+
+def test_the_light_option_makes_mesh_robot_pages_much_smaller(tmp_path):
+    sc = load_scenario("talos-wall-lean")
+    q, _ = find_start_configuration(sc)
+    sizes = {}
+    for light in (False, True):
+        viewer = Viewer(sc, light=light)
+        viewer.show(q, sc.start_stance)
+        sizes[light] = viewer.save_html(tmp_path / f"talos_{light}.html").stat().st_size
+    assert sizes[True] < 0.2 * sizes[False]
+    assert sizes[True] < 2_000_000
