@@ -397,7 +397,11 @@ class StancePlanner:
             q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed)
         start = _Node(dict(self.scenario.start_stance), self.robot.to_x(q_start), 0, None, [])
         if not self.validity(start.contacts)(start.x):
-            return self._result(None, started, "the start configuration is not valid")
+            if self.backend.exact:
+                return self._result(None, started, "the start configuration is not valid")
+            # An approximate test may reject a start that is in equilibrium: start anyway (the
+            # point of those backends is to measure what they accept and reject).
+            log.warning("the %s backend rejects the start configuration", self.backend.name)
         counter = itertools.count()
         # Partial expansion: a popped node yields one child at a time and goes back on the
         # frontier (its f raised by one stance change) while it has children left.
