@@ -57,6 +57,39 @@ def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path,
     return row
 
 
+def validity_replay(name: str, count: int, seed: int = 0) -> list[dict[str, Any]]:
+    """Whole validity checks vs their equilibrium part, TEST-SAMPLE against one SOCP per query,
+    on the same ``count`` random configurations of the start stance's manifold."""
+    import numpy as np
+
+    from robots import StanceKinematics, sample_on_manifold
+
+    scenario = load_scenario(name)
+    robot = scenario.robot()
+    q0, _ = find_start_configuration(scenario, seed=seed)
+    kin = StanceKinematics(robot, scenario.terrain, scenario.start_stance)
+    rng = np.random.default_rng(seed)
+    qs = []
+    while len(qs) < count:
+        res = sample_on_manifold(kin, rng, robot.to_x(q0), base_spread=0.05,
+                                 rotation_spread=0.15, attempts=1)
+        if res.success:
+            qs.append(robot.to_q(res.x))
+    rows = []
+    for backend in ("test-sample", "socp"):
+        planner = StancePlanner(scenario, PlannerSettings(equilibrium=backend))
+        validity = planner.validity(scenario.start_stance)
+        t0 = time.perf_counter()
+        valid = sum(validity.valid_q(q) for q in qs)
+        elapsed = time.perf_counter() - t0
+        eq = planner.backend.stats
+        rows.append({"scenario": name, "backend": backend, "checks": len(qs), "valid": valid,
+                     "validity_us_per_check": 1e6 * elapsed / len(qs),
+                     "equilibrium_us_per_query": 1e6 * eq.time / max(1, eq.queries),
+                     "socps": eq.socps})
+    return rows
+
+
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (scenario, backend)."""
     out = []
@@ -90,11 +123,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-limit", type=float, default=120.0)
     parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
     parser.add_argument("--backends", nargs="*", default=list(BACKENDS))
+    parser.add_argument("--replay", type=int, default=0, metavar="N",
+                        help="only time N validity checks, TEST-SAMPLE against one SOCP per "
+                        "query, on each scenario's start stance")
     parser.add_argument("--no-guided", action="store_true",
                         help="sample transitions at random (to measure what guidance gives)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replay:
+        replay = [r for name in args.scenarios for r in validity_replay(name, args.replay)]
+        write_csv(out / "validity_replay.csv", replay)
+        for r in replay:
+            print(r)
+        return 0
     seeds = range(1, 2) if args.quick else range(1, args.seeds + 1)
     scenarios = ["climber-wall"] if args.quick else args.scenarios
     backends = ["test-sample", "polygon"] if args.quick else args.backends
