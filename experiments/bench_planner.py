@@ -69,7 +69,7 @@ def validity_replay(name: str, count: int, seed: int = 0) -> list[dict[str, Any]
     q0, _ = find_start_configuration(scenario, seed=seed)
     kin = StanceKinematics(robot, scenario.terrain, scenario.start_stance)
     rng = np.random.default_rng(seed)
-    qs = []
+    qs: list[np.ndarray] = []
     while len(qs) < count:
         res = sample_on_manifold(kin, rng, robot.to_x(q0), base_spread=0.05,
                                  rotation_spread=0.15, attempts=1)
