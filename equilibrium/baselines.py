@@ -92,6 +92,16 @@ class PolygonLookup:
         self.queries = 0
         self.socps = 0
         self._pair = pair
+        # Scalar fast path for proper polygons: e_x y − e_y x ≥ c − tolerance·|e| per edge.
+        self._edges: list[tuple[float, float, float]] = []
+        v = self.vertices
+        if len(v) >= 3:
+            for (ax, ay), (bx, by) in zip(v.tolist(), np.roll(v, -1, axis=0).tolist(),
+                                          strict=True):
+                ex, ey = bx - ax, by - ay
+                norm = math.hypot(ex, ey)
+                if norm > 0:
+                    self._edges.append((ex, ey, ex * ay - ey * ax - tolerance * norm))
 
     @classmethod
     def from_project(cls, result: ProjectResult, stance: Stance) -> PolygonLookup:
@@ -109,6 +119,11 @@ class PolygonLookup:
             if not (math.isfinite(x) and math.isfinite(y)):
                 raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
             return self._pair.locate(x, y)[0] == INSIDE
+        if self._edges:
+            x, y = float(point[0]), float(point[1])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+            return all(ex * y - ey * x >= c for ex, ey, c in self._edges)
         return bool(points_in_convex_polygon(_as_points(point), self.vertices,
                                              self.tolerance)[0])
 
