@@ -36,31 +36,28 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _positive_float(name: str):
+def _float_option(name: str, *, allow_zero: bool = False):
+    """argparse type: a finite number > 0 (or ≥ 0 with ``allow_zero``)."""
+    requirement = "non-negative and finite" if allow_zero else "positive and finite"
+
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be positive and finite, got {text!r}")
+        if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+            raise argparse.ArgumentTypeError(f"{name} must be {requirement}, got {text!r}")
         return value
 
     return parse
+
+
+def _positive_float(name: str):
+    return _float_option(name)
 
 
 def _nonnegative_float(name: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value < 0:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be non-negative and finite, got {text!r}")
-        return value
-
-    return parse
+    return _float_option(name, allow_zero=True)
 
 
 def build_parser() -> argparse.ArgumentParser:
