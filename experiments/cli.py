@@ -6,6 +6,9 @@ Subcommands (``stanceplan SUBCOMMAND --help`` for each):
 * ``test STANCE.json POINTS.csv [--method test-sample|socp|project] [--eps E]``: membership of
   CM positions, as CSV ``x,y,feasible`` on stdout, a summary on stderr.
 * ``experiment paper [--out DIR] [--quick] [--seed S]``: the paper's figures and theorems.
+* ``experiment run BATCH.toml --out DIR [--workers N] [--scheduler ADDRESS] [--rerun]``: a
+  grid of planning tasks into a resumable results store (:mod:`experiments.batch`).
+* ``experiment report DIR [--out OUT] [--all]``: its summary tables and plots.
 
 Bad input prints one line ``error: ...`` on stderr and exits with status 2.
 """
@@ -185,7 +188,48 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--quick", action="store_true",
                        help="fewer runs and a coarser ε range (under a minute)")
     paper.add_argument("--seed", type=int, default=2008, help="random seed (default 2008)")
+    run = exp_sub.add_parser(
+        "run", help="run a batch of planning tasks (resumable)",
+        description="Run the grid of a batch file (TOML) into DIR/results.sqlite, one task per "
+        "grid cell, each in its own process with a hard timeout; found plans go to "
+        "DIR/plans/. Re-running the same command skips the tasks already stored. Format: "
+        "see experiments/batch/config.py or the README.")
+    run.add_argument("batch", help="batch file (TOML), e.g. experiments/batches/planning.toml")
+    run.add_argument("--out", required=True, help="output folder (results store and plans)")
+    run.add_argument("--workers", type=_positive_int("--workers"), default=None,
+                     help="tasks at a time on this machine (default: one per core)")
+    run.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="run on a Dask distributed cluster, e.g. tcp://10.0.0.5:8786")
+    again = run.add_mutually_exclusive_group()
+    again.add_argument("--rerun", action="store_true",
+                       help="run every task again, even those already stored")
+    again.add_argument("--retry-failed", action="store_true",
+                       help="run again the tasks stored as error or timeout")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    report = exp_sub.add_parser(
+        "report", help="summary tables and plots of a batch's results",
+        description="Write DIR/report/: tasks.csv/.parquet, summary.csv/.md (success rate, "
+        "planning-time percentiles, validity time, SOCPs per query, cache hit rate, plans "
+        "failing verification, per scenario and backend), success_vs_time_limit.png, "
+        "time_distribution.png and report.md.")
+    report.add_argument("folder", help="the --out folder of `stanceplan experiment run`")
+    report.add_argument("--out", default=None, help="report folder (default DIR/report)")
+    report.add_argument("--all", action="store_true",
+                        help="every stored task, not only those of the latest run")
     return parser
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be at least 1, got {text!r}")
+        return value
+
+    return parse
 
 
 def _version() -> str:
@@ -325,6 +369,16 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             raise UsageError(f"{out}: cannot create folder: {exn.strerror or exn}") from None
         verdicts = run_paper(out, quick=args.quick, seed=args.seed)
         print(f"report: {out / 'report.md'} ({verdicts['elapsed_s']:.1f} s)")
+        return 0
+    if args.experiment == "run":
+        return _experiment_run(args)
+    if args.experiment == "report":
+        from .batch import write_report
+
+        result = write_report(args.folder, args.out, all_rows=args.all)
+        print((Path(result["folder"]) / "summary.md").read_text(), end="")
+        print(f"report: {Path(result['folder']) / 'report.md'} ({result['rows']} of "
+              f"{result['expected']} tasks)")
         return 0
     raise UsageError(f"unknown experiment {args.experiment!r}")  # pragma: no cover
 
@@ -488,6 +542,22 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 1
 
 
+def _experiment_run(args: argparse.Namespace) -> int:
+    from .batch import BatchInterrupted, load_batch, run_batch
+
+    config = load_batch(args.batch)
+    try:
+        summary = run_batch(config, args.out, workers=args.workers, scheduler=args.scheduler,
+                            rerun=args.rerun, retry_failed=args.retry_failed,
+                            progress=not args.quiet)
+    except BatchInterrupted as exn:
+        print(f"error: {exn}", file=sys.stderr)
+        return 130
+    print(summary.line())
+    print(f"report: stanceplan experiment report {args.out}")
+    return 0
+
+
 COMMANDS = {"region": cmd_region, "test": cmd_test, "experiment": cmd_experiment,
             "robots": cmd_robots, "scenario": cmd_scenario, "verify": cmd_verify,
             "plan": cmd_plan, "view": cmd_view}
@@ -498,6 +568,12 @@ def _is_robot_error(exn: BaseException) -> bool:
     from robots.exceptions import RobotError
 
     return isinstance(exn, (RobotError, PlannerError))
+
+
+def _is_batch_error(exn: BaseException) -> bool:
+    from .batch.errors import BatchError, StoreError
+
+    return isinstance(exn, (BatchError, StoreError))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -530,7 +606,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"error: {exn}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exn:
-        if _is_robot_error(exn):
+        if _is_robot_error(exn) or _is_batch_error(exn):
             print(f"error: {exn}", file=sys.stderr)
             return EXIT_BAD_INPUT
         raise

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Iterable
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 import pinocchio as pin
@@ -32,6 +33,8 @@ class ValidityStats:
     limit_failures: int = 0
     equilibrium_failures: int = 0
     collision_failures: int = 0
+    time: float = 0.0
+    """Seconds spent in :meth:`StanceValidity.valid_q` (all stages)."""
 
     def to_dict(self) -> dict[str, int]:
         """Plain-data form."""
@@ -91,18 +94,22 @@ class StanceValidity:
         stance manifold)."""
         stats = self.stats
         stats.checks += 1
-        j = q[7:]
-        if np.any(j < self._lower - 1e-9) or np.any(j > self._upper + 1e-9):
-            stats.limit_failures += 1
-            return False
-        com = pin.centerOfMass(self._model, self._data, q, False)
-        if not self.backend.contains(self.key, self.stance, (float(com[0]), float(com[1]))):
-            stats.equilibrium_failures += 1
-            return False
-        if self.checker.in_collision(q, self.touching(q)):
-            stats.collision_failures += 1
-            return False
-        return True
+        t0 = perf_counter()
+        try:
+            j = q[7:]
+            if np.any(j < self._lower - 1e-9) or np.any(j > self._upper + 1e-9):
+                stats.limit_failures += 1
+                return False
+            com = pin.centerOfMass(self._model, self._data, q, False)
+            if not self.backend.contains(self.key, self.stance, (float(com[0]), float(com[1]))):
+                stats.equilibrium_failures += 1
+                return False
+            if self.checker.in_collision(q, self.touching(q)):
+                stats.collision_failures += 1
+                return False
+            return True
+        finally:
+            stats.time += perf_counter() - t0
 
     def __call__(self, x: np.ndarray) -> bool:
         """Validity at planner coordinates x."""

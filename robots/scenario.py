@@ -28,6 +28,7 @@ Format (TOML shown; JSON has the same structure)::
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import tomllib
@@ -90,6 +91,15 @@ class Scenario:
     base_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     description: str = ""
     source: str | None = None
+    data: dict[str, Any] | None = field(default=None, repr=False)
+    """The plain-data form it was built from (``scenario_from_dict(data)`` rebuilds it)."""
+
+    def source_data(self) -> dict[str, Any]:
+        """The plain-data form (TOML/JSON structure) this scenario was read from."""
+        if self.data is None:
+            raise ScenarioError("built in code, not from a file: no plain-data form",
+                                path=self.source)
+        return copy.deepcopy(self.data)
 
     def robot(self) -> Robot:
         """The scenario's robot (loaded once per process)."""
@@ -197,7 +207,8 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
                               path),
         base_rotation=_vector(start.get("base_rotation", [0, 0, 0]), "start.base_rotation",
                               path),
-        description=str(data.get("description", "")), source=source)
+        description=str(data.get("description", "")), source=source,
+        data=copy.deepcopy(data))
 
 
 def _terrain(raw: Any, path: str | None) -> Terrain:

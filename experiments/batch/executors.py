@@ -1,0 +1,132 @@
+"""Where tasks run: a local pool of processes, or a Dask distributed cluster.
+
+Both run each task with :func:`experiments.batch.isolated.run_isolated` (a child process with
+a hard timeout) and yield ``(task, row)`` as tasks end, in completion order. Neither schedules
+anything itself beyond "at most N at a time": the local pool is a thread per worker slot, each
+waiting on its child process; on a cluster, Dask's scheduler places tasks, and re-runs on
+another worker the tasks of a worker that is lost (up to Dask's
+``distributed.scheduler.allowed-failures``, 3 by default, after which the task is recorded as
+an error).
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from typing import Any
+
+from .errors import BatchError
+from .isolated import Stopped, allow_new, kill_all, run_isolated, run_on_worker
+from .task import Task, code_version
+
+
+def _error_row(message: str, detail: str = "") -> dict[str, Any]:
+    return {"status": "error", "message": message, "error": detail or None,
+            "code_version": code_version()}
+
+
+class LocalPool:
+    """``workers`` tasks at a time on this machine (default: one per core)."""
+
+    def __init__(self, workers: int | None = None):
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n < 1:
+            raise BatchError(f"--workers must be at least 1, not {n}")
+        self.workers = n
+        self.name = f"local pool ({n} worker{'s' if n > 1 else ''})"
+
+    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, dict[str, Any]]]:
+        """Run the tasks; yields each as it ends."""
+        allow_new()
+        pool = ThreadPoolExecutor(self.workers, thread_name_prefix="stanceplan-task")
+        pending: dict[Future, Task] = {}
+        queue = list(reversed(tasks))
+        try:
+            while queue or pending:
+                while queue and len(pending) < self.workers:
+                    task = queue.pop()
+                    pending[pool.submit(run_isolated, task.to_dict(), task.timeout)] = task
+                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for f in done:
+                    task = pending.pop(f)
+                    exn = f.exception()
+                    if exn is None:
+                        yield task, f.result()
+                    elif not isinstance(exn, Stopped):  # pragma: no cover - a bug of ours
+                        yield task, _error_row(f"{type(exn).__name__}: {exn}")
+        finally:
+            kill_all()
+            pool.shutdown(wait=True, cancel_futures=True)
+
+    def close(self) -> None:
+        """Nothing to release (the pool ends with :meth:`run`)."""
+
+
+def _worker_version() -> str:
+    return code_version()
+
+
+class DaskCluster:
+    """Tasks on a Dask distributed cluster whose scheduler listens at ``address``."""
+
+    def __init__(self, address: str, connect_timeout: float = 20.0):
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - a dependency
+            raise BatchError("--scheduler needs the 'distributed' package") from None
+        try:
+            self.client = Client(address, timeout=f"{connect_timeout}s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exn:
+            raise BatchError(f"cannot reach the Dask scheduler at {address}: {exn}") from None
+        self.address = address
+        self.name = f"dask scheduler {address}"
+        self.check_workers()
+
+    def check_workers(self) -> int:
+        """Refuse workers that run other code than ours; how many workers there are."""
+        mine = code_version()
+        try:
+            versions = self.client.run(_worker_version)
+        except Exception as exn:
+            raise BatchError(f"Dask workers at {self.address} cannot run stanceplan tasks "
+                             f"({type(exn).__name__}: {exn}); install this checkout on every "
+                             "worker machine") from None
+        wrong = {w: v for w, v in versions.items() if v != mine}
+        if wrong:
+            w, v = next(iter(wrong.items()))
+            raise BatchError(f"Dask worker {w} runs stanceplan code {v}, this batch {mine}: "
+                             "install the same checkout on every machine")
+        return len(versions)
+
+    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, dict[str, Any]]]:
+        """Submit every task; yields each as it ends (wherever it ran)."""
+        from distributed import as_completed
+
+        tag = uuid.uuid4().hex[:8]
+        futures = {self.client.submit(run_on_worker, t.to_dict(), t.timeout,
+                                      key=f"stanceplan-{t.key}-{tag}", pure=False): t
+                   for t in tasks}
+        try:
+            for f in as_completed(list(futures)):
+                task = futures[f]
+                if f.status == "finished":
+                    yield task, f.result()
+                    continue
+                try:
+                    exn = f.exception()
+                except Exception as e:  # cancelled
+                    exn = e
+                name = type(exn).__name__
+                if name == "KilledWorker":
+                    yield task, _error_row("the workers running this task died repeatedly "
+                                           f"(Dask gave up: {exn})")
+                else:
+                    yield task, _error_row(f"{name}: {exn}")
+        finally:
+            self.client.cancel(list(futures))
+
+    def close(self) -> None:
+        """Disconnect from the scheduler."""
+        self.client.close()

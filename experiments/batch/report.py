@@ -1,0 +1,246 @@
+"""``stanceplan experiment report DIR``: summary tables and plots of a batch's store.
+
+Writes into ``DIR/report/`` (or ``out``): ``tasks.csv`` and ``tasks.parquet`` (every task row),
+``summary.csv`` and ``summary.md`` (per scenario × backend × planner × time limit × settings:
+success rate, planning-time median and percentiles of the found plans, validity-checking time,
+SOCPs per query, cache hit rate, plans failing verification), ``success_vs_time_limit.png``,
+``time_distribution.png`` and ``report.md`` tying them together. By default the tasks of the
+store's latest ``experiment run`` are reported (``all_rows`` for every stored task).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.paper.table import write_csv
+
+from .errors import StoreError
+from .store import ResultsStore
+
+GROUP = ("scenario", "equilibrium", "planner", "time_limit", "settings")
+BACKEND_ORDER = ("test-sample", "socp", "project", "polygon", "linear")
+TASK_COLUMNS = ("key", "scenario", "seed", "equilibrium", "planner", "time_limit", "settings",
+                "status", "message", "time_s", "wall_s", "validity_checks", "validity_time_s",
+                "cm_queries", "socps", "hits", "equilibrium_time_s", "socps_per_query",
+                "hit_rate", "stance_changes", "configurations", "verified",
+                "not_in_equilibrium", "collisions", "verify_time_s", "plan_path",
+                "code_version", "host", "worker", "run_id", "finished_at")
+
+
+def _order(value: str, order: tuple[str, ...]) -> tuple[int, str]:
+    return (order.index(value) if value in order else len(order), value)
+
+
+def _settings_text(s: dict[str, Any]) -> str:
+    return " ".join(f"{k}={v}" for k, v in sorted(s.items())) or "-"
+
+
+def _pct(values: list[float], q: float) -> float | None:
+    return float(np.percentile(values, q)) if values else None
+
+
+def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per group (scenario, backend, planner, time limit, settings)."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for r in rows:
+        k = (r["scenario"], r["equilibrium"], r["planner"], r["time_limit"],
+             _settings_text(r["settings"]))
+        groups.setdefault(k, []).append(r)
+    keys = sorted(groups, key=lambda k: (k[0], _order(k[1], BACKEND_ORDER), k[2], k[3], k[4]))
+    out = []
+    for k in keys:
+        rs = groups[k]
+        found = [r for r in rs if r["status"] == "found"]
+        ran = [r for r in rs if r["status"] in ("found", "not_found")]
+        times = [r["time_s"] for r in found]
+        queries = sum(r["cm_queries"] or 0 for r in ran)
+        checks = sum(r["validity_checks"] or 0 for r in ran)
+        checked = [r for r in found if r["verified"] is not None]
+        failing = sum(1 for r in checked if not r["verified"])
+        changes = [r["stance_changes"] for r in found if r["stance_changes"] is not None]
+        out.append({
+            "scenario": k[0], "equilibrium": k[1], "planner": k[2], "time_limit": k[3],
+            "settings": k[4], "tasks": len(rs), "found": len(found),
+            "not_found": sum(1 for r in rs if r["status"] == "not_found"),
+            "errors": sum(1 for r in rs if r["status"] == "error"),
+            "timeouts": sum(1 for r in rs if r["status"] == "timeout"),
+            "success_rate": len(found) / len(rs),
+            "time_median_s": _pct(times, 50), "time_p25_s": _pct(times, 25),
+            "time_p75_s": _pct(times, 75), "time_p90_s": _pct(times, 90),
+            "validity_time_median_s": _pct([r["validity_time_s"] for r in ran
+                                            if r["validity_time_s"] is not None], 50),
+            "validity_time_fraction": (sum(r["validity_time_s"] or 0.0 for r in ran)
+                                       / max(1e-12, sum(r["time_s"] or 0.0 for r in ran))
+                                       if ran else None),
+            "validity_us_per_check": (1e6 * sum(r["validity_time_s"] or 0.0 for r in ran)
+                                      / checks if checks else None),
+            "equilibrium_us_per_query": (1e6 * sum(r["equilibrium_time_s"] or 0.0 for r in ran)
+                                         / queries if queries else None),
+            "socps_per_query": (sum(r["socps"] or 0 for r in ran) / queries
+                                if queries else None),
+            "cache_hit_rate": (sum(r["hits"] or 0 for r in ran) / queries
+                               if queries else None),
+            "stance_changes_median": _pct(changes, 50),
+            "plans_verified": len(checked),
+            "plans_failing_verify": failing,
+            "verify_fail_fraction": failing / len(checked) if checked else None,
+        })
+    return out
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "–"
+        return f"{v:.3g}"
+    return str(v)
+
+
+MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "tasks",
+              "success_rate", "time_median_s", "time_p90_s", "validity_time_median_s",
+              "validity_us_per_check", "socps_per_query", "cache_hit_rate",
+              "stance_changes_median", "errors", "timeouts", "verify_fail_fraction")
+
+
+def markdown_table(summary: list[dict[str, Any]]) -> str:
+    """The summary as a Markdown table (columns that are the same on every row omitted)."""
+    cols = [c for c in MD_COLUMNS if c in ("scenario", "equilibrium")
+            or len({str(r[c]) for r in summary}) > 1 or c not in GROUP]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in summary:
+        lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenarios = sorted({r["scenario"] for r in rows})
+    backends = sorted({r["equilibrium"] for r in rows}, key=lambda b: _order(b, BACKEND_ORDER))
+    if not scenarios:
+        return []
+    paths = []
+    # Success vs time limit: the fraction of tasks that found a plan within T (a search with
+    # limit T runs the same seeded search up to T), with the grid's own limits as markers.
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.4),
+                             squeeze=False)
+    for ax, scen in zip(axes[0], scenarios, strict=True):
+        for b in backends:
+            rs = [r for r in rows if r["scenario"] == scen and r["equilibrium"] == b]
+            if not rs:
+                continue
+            limit = max(r["time_limit"] for r in rs)
+            t = np.linspace(0.0, limit, 200)
+            found = np.sort([r["time_s"] for r in rs if r["status"] == "found"])
+            rate = np.searchsorted(found, t, side="right") / len(rs)
+            (line,) = ax.plot(t, rate, label=b)
+            for lim in sorted({r["time_limit"] for r in rs}):
+                at = [r for r in rs if r["time_limit"] == lim]
+                ax.plot([lim], [sum(r["status"] == "found" for r in at) / len(at)], "o",
+                        color=line.get_color())
+        ax.set_title(scen)
+        ax.set_xlabel("time limit (s)")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success rate")
+    axes[0][-1].legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    p = out / "success_vs_time_limit.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    # Planning-time distributions of the found plans, per backend.
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6),
+                             squeeze=False)
+    for ax, scen in zip(axes[0], scenarios, strict=True):
+        data, labels = [], []
+        for b in backends:
+            rs = [r for r in rows if r["scenario"] == scen and r["equilibrium"] == b]
+            if not rs:
+                continue
+            times = [r["time_s"] for r in rs if r["status"] == "found"]
+            data.append(times or [np.nan])
+            labels.append(f"{b}\n{len(times)}/{len(rs)}")
+        ax.boxplot(data, showfliers=True)
+        for i, d in enumerate(data, start=1):
+            ax.plot(np.full(len(d), i) + np.linspace(-0.12, 0.12, len(d)), d, ".", alpha=0.6,
+                    color="tab:blue")
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+        ax.set_title(scen)
+        if any(not all(np.isnan(d)) for d in data):
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3, axis="y")
+    axes[0][0].set_ylabel("planning time of found plans (s)")
+    fig.tight_layout()
+    p = out / "time_distribution.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def _parquet(rows: list[dict[str, Any]], path: Path) -> bool:
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:  # pragma: no cover - a dependency
+        return False
+    cols = {c: [r.get(c) for r in rows] for c in TASK_COLUMNS}
+    cols["settings"] = [json.dumps(s, sort_keys=True) for s in cols["settings"]]
+    pq.write_table(pa.table(cols), path)
+    return True
+
+
+def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows: bool = False
+                 ) -> dict[str, Any]:
+    """Write the report of the store in ``folder``; the summary rows and written paths."""
+    folder = Path(folder)
+    dest = Path(out) if out is not None else folder / "report"
+    with ResultsStore(folder, writer=False) as store:
+        runs = store.runs()
+        keys = None if all_rows or not runs else runs[-1]["task_keys"]
+        rows = store.rows(keys)
+    if not rows:
+        raise StoreError("no finished tasks to report yet", path=str(folder))
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+    except OSError as exn:
+        raise StoreError(f"cannot create folder: {exn.strerror or exn}", path=str(dest)) from None
+    table_rows = [{c: (_settings_text(r[c]) if c == "settings" else r.get(c))
+                   for c in TASK_COLUMNS} for r in rows]
+    write_csv(dest / "tasks.csv", table_rows)
+    _parquet(rows, dest / "tasks.parquet")
+    summary = summarise(rows)
+    write_csv(dest / "summary.csv", summary)
+    md = markdown_table(summary)
+    (dest / "summary.md").write_text(md)
+    plots = _plots(rows, dest)
+    expected = len(keys) if keys is not None else len(rows)
+    versions = sorted({r["code_version"] for r in rows if r["code_version"]})
+    lines = [f"# Batch report: {runs[-1]['batch_name'] if runs else folder.name}", "",
+             f"{len(rows)} of {expected} tasks stored"
+             + ("" if len(rows) == expected else " (the batch is unfinished: re-run it to "
+                "resume)") + f"; code {', '.join(versions)}.", "",
+             "Times in seconds; planning time over the found plans; validity time per task "
+             "(joint limits, equilibrium and collisions); SOCPs per equilibrium query and "
+             "cache hit rate (queries answered without an SOCP) over the tasks that ran; "
+             "verify fail fraction: found plans that `stanceplan verify` rejects.", "", md]
+    lines += [f"![{p.stem}]({p.name})" for p in plots]
+    bad = [r for r in rows if r["status"] in ("error", "timeout")]
+    if bad:
+        lines += ["", "## Failed tasks", ""]
+        lines += [f"- {r['status']}: {r['scenario']} seed {r['seed']} {r['equilibrium']} "
+                  f"{r['planner']}: {r['message']}" for r in bad[:50]]
+    (dest / "report.md").write_text("\n".join(lines) + "\n")
+    return {"summary": summary, "rows": len(rows), "expected": expected, "folder": dest,
+            "plots": plots}

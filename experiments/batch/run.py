@@ -1,0 +1,174 @@
+"""``stanceplan experiment run``: run a batch's tasks that the store does not hold yet.
+
+Re-running the same command resumes: tasks are keyed by their parameters and the code
+version (:func:`experiments.batch.task.task_key`), finished ones are skipped, ``rerun``
+forgets them first, ``retry_failed`` forgets only errors and timeouts. Each row is committed
+as its task ends, so an interrupted batch (Ctrl-C, kill -9, a reboot) loses at most the tasks
+that were running.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any, TextIO
+
+from .config import BatchConfig
+from .errors import BatchError
+from .executors import DaskCluster, LocalPool
+from .store import ResultsStore
+from .task import code_version
+
+FAILED = ("error", "timeout")
+
+
+class BatchInterrupted(BatchError):
+    """The batch was stopped (Ctrl-C, SIGTERM); what was finished is stored."""
+
+
+@dataclass
+class BatchSummary:
+    """What a call of :func:`run_batch` did."""
+
+    total: int
+    skipped: int
+    counts: Counter = field(default_factory=Counter)
+    elapsed_s: float = 0.0
+    run_id: int = 0
+    executor: str = ""
+
+    @property
+    def ran(self) -> int:
+        """Tasks run by this call."""
+        return sum(self.counts.values())
+
+    def line(self) -> str:
+        """One-line account."""
+        parts = [f"{self.counts.get(s, 0)} {s.replace('_', ' ')}"
+                 for s in ("found", "not_found", "error", "timeout")]
+        return (f"{self.total} tasks: {self.skipped} already stored, {self.ran} run "
+                f"({', '.join(parts)}) in {self.elapsed_s:.1f} s on {self.executor}")
+
+
+class _Progress:
+    """A progress bar (tqdm) on a terminal, a line per task otherwise; both with
+    done/failed/remaining and an ETA."""
+
+    def __init__(self, total: int, stream: TextIO, enabled: bool):
+        from tqdm import tqdm
+
+        self.total, self.stream, self.enabled = total, stream, enabled
+        self.done = self.failed = 0
+        self.started = time.monotonic()
+        self.tty = enabled and stream.isatty()
+        self.bar = tqdm(total=total, file=stream, unit="task", dynamic_ncols=True,
+                        desc="batch", disable=not self.tty) if self.tty else None
+        self._tqdm = tqdm
+
+    def update(self, label: str, row: dict[str, Any]) -> None:
+        status = row.get("status", "error")
+        if status in FAILED:
+            self.failed += 1
+        else:
+            self.done += 1
+        remaining = self.total - self.done - self.failed
+        counts = f"done {self.done}, failed {self.failed}, remaining {remaining}"
+        if not self.enabled:
+            return
+        what = f"{status.replace('_', ' ')}: {label}"
+        if status in FAILED and row.get("message"):
+            what += f": {row['message']}"
+        elif row.get("time_s") is not None:
+            what += f" ({row['time_s']:.1f} s)"
+        if self.bar is not None:
+            self.bar.set_postfix_str(counts, refresh=False)
+            self.bar.update(1)
+            if status in FAILED:
+                self.bar.write(what, file=self.stream)
+        else:
+            meter = self._tqdm.format_meter(self.done + self.failed, self.total,
+                                            time.monotonic() - self.started, unit="task")
+            print(f"{meter} | {counts} | {what}", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, rerun: bool = False, retry_failed: bool = False,
+              progress: bool = True, stream: TextIO | None = None) -> BatchSummary:
+    """Run the batch ``config`` into the folder ``out``; what it did.
+
+    Raises:
+        BatchError: the batch cannot start (bad --workers, unreachable scheduler, ...).
+        StoreError: the folder's store is corrupt or in use.
+        BatchInterrupted: stopped by Ctrl-C or SIGTERM (finished tasks are stored).
+    """
+    stream = stream or sys.stderr
+    tasks = config.tasks()
+    by_key = {t.key: t for t in tasks}
+    if len(by_key) != len(tasks):  # pragma: no cover - the grid's lists have no repeats
+        raise BatchError("two tasks of the grid are identical", path=config.path)
+    executor: LocalPool | DaskCluster = (DaskCluster(scheduler) if scheduler
+                                         else LocalPool(workers))
+    store = ResultsStore(out)
+    summary = BatchSummary(total=len(tasks), skipped=0, executor=executor.name)
+    started = time.perf_counter()
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    run_id = 0
+    try:
+        for message in store.repairs:
+            print(f"repaired: {message}", file=stream)
+        if rerun:
+            store.forget(by_key)
+        elif retry_failed:
+            store.forget(k for k, s in store.statuses().items() if s in FAILED and k in by_key)
+        stored = store.statuses()
+        todo = [t for t in tasks if t.key not in stored]
+        summary.skipped = len(tasks) - len(todo)
+        Path(out, "batch.toml").write_text(config.text)
+        run_id = store.begin_run(batch_path=config.path, batch_name=config.name,
+                                 batch_text=config.text, code_version=code_version(),
+                                 executor=executor.name, keys=list(by_key),
+                                 skipped=summary.skipped)
+        summary.run_id = run_id
+        if progress:
+            print(f"{config.name}: {len(tasks)} tasks, {summary.skipped} already stored, "
+                  f"{len(todo)} to run on {executor.name}; results in {store.path}",
+                  file=stream, flush=True)
+        bar = _Progress(len(todo), stream, progress)
+        mine = code_version()
+        try:
+            for task, row in executor.run(todo):
+                if row.get("code_version") != mine:
+                    row = {"status": "error", "message": f"ran with stanceplan code "
+                           f"{row.get('code_version')}, this batch uses {mine}",
+                           "worker": row.get("worker"), "host": row.get("host")}
+                store.record(task, row, run_id)
+                summary.counts[row["status"]] += 1
+                bar.update(task.label(), row)
+        finally:
+            bar.close()
+        store.end_run(run_id, "complete")
+    except KeyboardInterrupt:
+        if run_id:
+            store.end_run(run_id, "interrupted")
+        stored_now = len(set(store.statuses()) & set(by_key))
+        raise BatchInterrupted(f"interrupted: {stored_now} of {len(tasks)} tasks are stored; "
+                               "run the same command again to resume") from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        summary.elapsed_s = time.perf_counter() - started
+        executor.close()
+        store.close()
+    return summary
