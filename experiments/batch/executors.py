@@ -59,6 +59,7 @@ class LocalPool:
         finally:
             kill_all()
             pool.shutdown(wait=True, cancel_futures=True)
+            allow_new()
 
     def close(self) -> None:
         """Nothing to release (the pool ends with :meth:`run`)."""
@@ -109,7 +110,7 @@ class DaskCluster:
                                       key=f"stanceplan-{t.key}-{tag}", pure=False): t
                    for t in tasks}
         try:
-            for f in as_completed(list(futures)):
+            for f in as_completed(list(futures), loop=self.client.loop):
                 task = futures[f]
                 if f.status == "finished":
                     yield task, f.result()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -124,7 +125,8 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
     store = ResultsStore(out)
     summary = BatchSummary(total=len(tasks), skipped=0, executor=executor.name)
     started = time.perf_counter()
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
     run_id = 0
     try:
         for message in store.repairs:
@@ -167,7 +169,8 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
         raise BatchInterrupted(f"interrupted: {stored_now} of {len(tasks)} tasks are stored; "
                                "run the same command again to resume") from None
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
         summary.elapsed_s = time.perf_counter() - started
         executor.close()
         store.close()

@@ -68,7 +68,7 @@ def _check_existing(path: Path) -> None:
     except OSError as exn:
         raise StoreError(f"cannot read the results store: {exn.strerror or exn}",
                          path=str(path)) from None
-    if head and head != _HEADER[:len(head)] or 0 < len(head) < len(_HEADER):
+    if (head and head != _HEADER[:len(head)]) or 0 < len(head) < len(_HEADER):
         raise StoreError("not an SQLite database, so not a results store (it was not "
                          "modified): move it away or choose another --out", path=str(path))
 
