@@ -83,7 +83,7 @@ class DaskCluster:
             raise BatchError(f"cannot reach the Dask scheduler at {address}: {exn}") from None
         self.address = address
         self.name = f"dask scheduler {address}"
-        self.check_workers()
+        self.workers = self.check_workers()
 
     def check_workers(self) -> int:
         """Refuse workers that run other code than ours; how many workers there are."""

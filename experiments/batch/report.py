@@ -3,7 +3,8 @@
 Writes into ``DIR/report/`` (or ``out``): ``tasks.csv`` and ``tasks.parquet`` (every task row),
 ``summary.csv`` and ``summary.md`` (per scenario × backend × planner × time limit × settings:
 success rate, planning-time median and percentiles of the found plans, validity-checking time,
-SOCPs per query, cache hit rate, plans failing verification), ``success_vs_time_limit.png``,
+SOCPs per query, cache hit rate, plans failing verification), ``summary_by_backend.csv/.md``
+(the same with the scenarios pooled), ``success_vs_time_limit.png``,
 ``time_distribution.png`` and ``report.md`` tying them together. By default the tasks of the
 store's latest ``experiment run`` are reported (``all_rows`` for every stored task).
 """
@@ -44,12 +45,14 @@ def _pct(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
 
-def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per group (scenario, backend, planner, time limit, settings)."""
+def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
+              ) -> list[dict[str, Any]]:
+    """One row per group (scenario, backend, planner, time limit, settings); with
+    ``per_scenario=False`` the scenarios are pooled (scenario ``"all"``)."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
-        k = (r["scenario"], r["equilibrium"], r["planner"], r["time_limit"],
-             _settings_text(r["settings"]))
+        k = (r["scenario"] if per_scenario else "all", r["equilibrium"], r["planner"],
+             r["time_limit"], _settings_text(r["settings"]))
         groups.setdefault(k, []).append(r)
     keys = sorted(groups, key=lambda k: (k[0], _order(k[1], BACKEND_ORDER), k[2], k[3], k[4]))
     out = []
@@ -224,6 +227,10 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
     write_csv(dest / "summary.csv", summary)
     md = markdown_table(summary)
     (dest / "summary.md").write_text(md)
+    pooled = summarise(rows, per_scenario=False)
+    write_csv(dest / "summary_by_backend.csv", pooled)
+    md_pooled = markdown_table(pooled)
+    (dest / "summary_by_backend.md").write_text(md_pooled)
     plots = _plots(rows, dest)
     expected = len(keys) if keys is not None else len(rows)
     versions = sorted({r["code_version"] for r in rows if r["code_version"]})
@@ -234,7 +241,8 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
              "Times in seconds; planning time over the found plans; validity time per task "
              "(joint limits, equilibrium and collisions); SOCPs per equilibrium query and "
              "cache hit rate (queries answered without an SOCP) over the tasks that ran; "
-             "verify fail fraction: found plans that `stanceplan verify` rejects.", "", md]
+             "verify fail fraction: found plans that `stanceplan verify` rejects.", "",
+             "## Per scenario", "", md, "## Per backend (scenarios pooled)", "", md_pooled]
     lines += [f"![{p.stem}]({p.name})" for p in plots]
     bad = [r for r in rows if r["status"] in ("error", "timeout")]
     if bad:
@@ -242,5 +250,5 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
         lines += [f"- {r['status']}: {r['scenario']} seed {r['seed']} {r['equilibrium']} "
                   f"{r['planner']}: {r['message']}" for r in bad[:50]]
     (dest / "report.md").write_text("\n".join(lines) + "\n")
-    return {"summary": summary, "rows": len(rows), "expected": expected, "folder": dest,
+    return {"summary": summary, "by_backend": pooled, "rows": len(rows), "expected": expected, "folder": dest,
             "plots": plots}

@@ -148,6 +148,9 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
             print(f"{config.name}: {len(tasks)} tasks, {summary.skipped} already stored, "
                   f"{len(todo)} to run on {executor.name}; results in {store.path}",
                   file=stream, flush=True)
+            if isinstance(executor, DaskCluster) and not executor.workers:
+                print("no Dask workers connected yet: the tasks wait for them", file=stream,
+                      flush=True)
         bar = _Progress(len(todo), stream, progress)
         mine = code_version()
         try:

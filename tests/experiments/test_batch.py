@@ -327,6 +327,9 @@ def test_summary_against_hand_computation(tmp_path):
     import pyarrow.parquet as pq
 
     assert pq.read_table(out / "tasks.parquet").num_rows == 6
+    (pooled_ts, pooled_poly) = result["by_backend"]
+    assert pooled_ts["scenario"] == "all" and pooled_ts["tasks"] == 5
+    assert (out / "summary_by_backend.md").exists()
     assert "| test-sample |" in (out / "summary.md").read_text()
     assert "timeout" in (out / "report.md").read_text()
 

@@ -140,6 +140,31 @@ def test_killed_batch_resumes_with_no_task_lost_or_duplicated(scenarios, tmp_pat
     assert {r["run_id"] for r in rows if r["key"] not in first} == {2}
 
 
+def test_sigterm_stops_the_batch_cleanly_and_it_resumes(scenarios, tmp_path):
+    batch = write_batch(scenarios, ["stuck"], seeds=[1, 2, 3], time_limit=1.0,
+                        name="three.toml")
+    cmd = [*STANCEPLAN, "experiment", "run", str(batch), "--out", str(tmp_path),
+           "--workers", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_for(lambda: len(stored_rows(tmp_path)) >= 1, 120)
+        assert wait_for(lambda: _task_processes(proc.pid), 30)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    assert err.strip().splitlines()[-1].startswith("error: interrupted: ")
+    assert "run the same command again to resume" in err
+    assert not _task_processes(proc.pid)  # its running task was stopped with it
+    stored = len(stored_rows(tmp_path))
+    assert 1 <= stored < 3
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    assert len(stored_rows(tmp_path)) == 3
+
+
 def test_a_killed_dask_worker_does_not_lose_its_tasks(scenarios, tmp_path):
     from distributed import Client, LocalCluster
 
