@@ -77,13 +77,34 @@ class DaskCluster:
             from distributed import Client
         except ImportError:  # pragma: no cover - a dependency
             raise BatchError("--scheduler needs the 'distributed' package") from None
+        self._probe(address, connect_timeout)
         try:
             self.client = Client(address, timeout=f"{connect_timeout}s", set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exn:
+        except (OSError, TimeoutError, ValueError, TypeError) as exn:
             raise BatchError(f"cannot reach the Dask scheduler at {address}: {exn}") from None
         self.address = address
         self.name = f"dask scheduler {address}"
         self.workers = self.check_workers()
+
+    @staticmethod
+    def _probe(address: str, timeout: float) -> None:
+        """Connect once to the scheduler, without a Client (a Client that fails to connect
+        hangs at exit): a bad or unreachable address is a :class:`BatchError`."""
+        import asyncio
+
+        from distributed.comm import connect, resolve_address
+        from distributed.security import Security
+
+        async def probe() -> None:
+            args = Security().get_connection_args("client")
+            comm = await connect(resolve_address(address), timeout=timeout, **args)
+            await comm.close()
+
+        try:
+            asyncio.run(probe())
+        except (OSError, TimeoutError, ValueError, TypeError) as exn:
+            raise BatchError(f"cannot reach the Dask scheduler at {address}: "
+                             f"{exn or type(exn).__name__}") from None
 
     def check_workers(self) -> int:
         """Refuse workers that run other code than ours; how many workers there are."""

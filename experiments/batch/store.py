@@ -132,6 +132,9 @@ class ResultsStore:
 
     def _validate(self, existed: bool, writer: bool) -> None:
         db = self.db
+        if existed and not db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0] \
+                and db.execute("PRAGMA application_id").fetchone()[0] == 0:
+            existed = False  # created, then killed before its first commit: nothing to keep
         if existed:
             check = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
             if check != ["ok"]:

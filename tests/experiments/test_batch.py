@@ -268,6 +268,16 @@ def test_torn_write_ahead_log_is_recovered_up_to_the_last_commit(tmp_path):
         assert len(again.statuses()) == 5
 
 
+def test_a_store_killed_before_its_first_commit_is_initialised(tmp_path):
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    db.execute("PRAGMA journal_mode = WAL")  # what creation does before its transaction
+    db.close()
+    assert (tmp_path / "results.sqlite").stat().st_size > 0
+    with ResultsStore(tmp_path) as store:
+        store.record(_task(1), _row(), 1)
+        assert len(store.statuses()) == 1
+
+
 def test_missing_plan_files_are_repaired_by_running_again(tmp_path):
     with ResultsStore(tmp_path) as store:
         store.record(_task(1), _row("found", plan_json="{}"), 1)
