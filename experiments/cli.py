@@ -205,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run every task again, even those already stored")
     again.add_argument("--retry-failed", action="store_true",
                        help="run again the tasks stored as error or timeout")
+    run.add_argument("--quick", action="store_true",
+                     help="smoke run: the first scenario, seed and planner, every backend, "
+                     "5 s per search (use another --out)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     report = exp_sub.add_parser(
         "report", help="summary tables and plots of a batch's results",
@@ -546,6 +549,8 @@ def _experiment_run(args: argparse.Namespace) -> int:
     from .batch import BatchInterrupted, load_batch, run_batch
 
     config = load_batch(args.batch)
+    if args.quick:
+        config = config.quick()
     try:
         summary = run_batch(config, args.out, workers=args.workers, scheduler=args.scheduler,
                             rerun=args.rerun, retry_failed=args.retry_failed,

@@ -42,6 +42,9 @@ from typing import Any
 from .errors import BatchError
 from .task import Task
 
+QUICK_TIME_LIMIT: float = 5.0
+"""Time limit (s) of a ``--quick`` run's tasks."""
+
 _TOP = {"batch", "grid", "settings", "run"}
 _BATCH = {"name", "description"}
 _GRID = {"scenarios", "seeds", "equilibrium", "planners", "time_limit"}
@@ -67,6 +70,17 @@ class BatchConfig:
     timeout: float | None
     text: str = field(repr=False, default="")
     scenario_data: dict[str, dict[str, Any]] = field(repr=False, default_factory=dict)
+
+    def quick(self, time_limit: float = QUICK_TIME_LIMIT) -> BatchConfig:
+        """A smoke run of this batch: its first scenario, seed and planner, the first value of
+        each settings sweep, every backend, time limits capped at ``time_limit`` s."""
+        import dataclasses
+
+        return dataclasses.replace(
+            self, name=f"{self.name} (quick)", scenarios=self.scenarios[:1],
+            seeds=self.seeds[:1], planners=self.planners[:1],
+            time_limits=(min(self.time_limits[0], time_limit),),
+            settings={k: v[:1] for k, v in self.settings.items()})
 
     def tasks(self) -> list[Task]:
         """The grid's tasks, in a stable order (scenario, seed, backend, planner, ...)."""

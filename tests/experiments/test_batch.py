@@ -56,6 +56,16 @@ def test_shipped_planning_benchmark():
     assert cfg.seeds == tuple(range(1, 11)) and cfg.verify
 
 
+def test_quick_keeps_every_backend_of_one_small_cell(tmp_path):
+    text = MINIMAL.replace('["climber-wall"]', '["climber-wall", "hyq-slope"]') + (
+        "[settings]\nguided = [true, false]\n")
+    quick = load_batch(_batch(tmp_path, text)).quick()
+    tasks = quick.tasks()
+    assert [(t.scenario, t.seed, t.equilibrium, t.time_limit, t.settings) for t in tasks] == [
+        ("climber-wall", 1, "test-sample", 5.0, {"guided": True}),
+        ("climber-wall", 1, "polygon", 5.0, {"guided": True})]
+
+
 def test_settings_lists_and_time_limits_are_grid_dimensions(tmp_path):
     text = MINIMAL.replace("time_limit = 60", "time_limit = [10, 20.5]") + (
         "[settings]\nguided = [true, false]\nresolution = 0.04\n"

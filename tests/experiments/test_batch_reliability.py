@@ -25,6 +25,7 @@ from planner import Plan, verify_plan
 from .batch_helpers import stored_rows, wait_for, write_batch, write_scenarios
 
 STANCEPLAN = [sys.executable, "-m", "experiments.cli"]
+SHIPPED = Path(__file__).resolve().parents[2] / "experiments" / "batches" / "planning.toml"
 
 
 @pytest.fixture(scope="module")
@@ -244,6 +245,25 @@ def test_unreachable_scheduler_is_a_batch_error(scenarios):
 
     with pytest.raises(BatchError, match="cannot reach the Dask scheduler"):
         DaskCluster("tcp://127.0.0.1:9", connect_timeout=2)
+
+
+def test_quick_run_of_the_shipped_planning_benchmark(tmp_path):
+    """``--quick``: climber-wall, seed 1, every backend, 5 s: real searches, no errors."""
+    done = subprocess.run([*STANCEPLAN, "experiment", "run", str(SHIPPED), "--quick", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rows = stored_rows(tmp_path)
+    assert sorted(r["equilibrium"] for r in rows) == sorted(
+        ["test-sample", "socp", "project", "polygon", "linear"])
+    assert all(r["scenario"] == "climber-wall" and r["time_limit"] == 5.0 for r in rows)
+    assert all(r["status"] in ("found", "not_found") for r in rows), [r["message"] for r in rows]
+    assert all(r["validity_checks"] > 0 for r in rows)
+    by = {r["equilibrium"]: r for r in rows}
+    assert by["socp"]["socps_per_query"] == pytest.approx(1.0)
+    assert by["test-sample"]["socps_per_query"] < 0.1
+    assert by["polygon"]["socps"] == 0 and by["polygon"]["hit_rate"] == 1.0
+    result = write_report(tmp_path)
+    assert result["rows"] == 5 and len(result["by_backend"]) == 5
 
 
 def test_command_line_run_and_report(scenarios, tmp_path):
