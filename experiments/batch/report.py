@@ -250,5 +250,5 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
         lines += [f"- {r['status']}: {r['scenario']} seed {r['seed']} {r['equilibrium']} "
                   f"{r['planner']}: {r['message']}" for r in bad[:50]]
     (dest / "report.md").write_text("\n".join(lines) + "\n")
-    return {"summary": summary, "by_backend": pooled, "rows": len(rows), "expected": expected, "folder": dest,
-            "plots": plots}
+    return {"summary": summary, "by_backend": pooled, "rows": len(rows), "expected": expected,
+            "folder": dest, "plots": plots}
