@@ -217,8 +217,11 @@ def build_parser() -> argparse.ArgumentParser:
         "time_distribution.png and report.md.")
     report.add_argument("folder", help="the --out folder of `stanceplan experiment run`")
     report.add_argument("--out", default=None, help="report folder (default DIR/report)")
-    report.add_argument("--all", action="store_true",
-                        help="every stored task, not only those of the latest run")
+    which = report.add_mutually_exclusive_group()
+    which.add_argument("--all", action="store_true",
+                       help="every stored task, not only those of the latest run")
+    which.add_argument("--run", type=_positive_int("--run"), default=None, metavar="ID",
+                       help="the tasks of run ID (see the store's 'runs' table)")
     return parser
 
 
@@ -378,7 +381,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     if args.experiment == "report":
         from .batch import write_report
 
-        result = write_report(args.folder, args.out, all_rows=args.all)
+        result = write_report(args.folder, args.out, all_rows=args.all, run=args.run)
         print((Path(result["folder"]) / "summary.md").read_text(), end="")
         print(f"report: {Path(result['folder']) / 'report.md'} ({result['rows']} of "
               f"{result['expected']} tasks)")

@@ -9,7 +9,7 @@ Format (only ``[grid]`` is required; every other table and key is optional)::
     [grid]                              # the task grid: the product of these lists
     scenarios = ["climber-wall", "my/scenario.toml"]   # shipped names or files (relative
                                         # paths: from the batch file's folder)
-    seeds = [1, 2, 3]                   # or {first = 1, count = 10}
+    seeds = [1, 2, 3]                   # or {first = 1, count = 10}; 1 ≤ seed < 2**32
     equilibrium = ["test-sample", "socp", "project", "polygon", "linear"]
     planners = ["KPIECE1", "RRTConnect"]   # OMPL planners for one-step motions
     time_limit = 60                     # s per search; a list makes it a grid dimension
@@ -33,6 +33,7 @@ changed scenario file gives new tasks.
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
@@ -41,6 +42,13 @@ from typing import Any
 
 from .errors import BatchError
 from .task import Task
+
+MAX_TASKS: int = 100_000
+"""Largest grid a batch file may name (a typo such as ``count = 10000000000`` is an error, not
+an hour of building a task list)."""
+
+MAX_SEED: int = 2**32 - 1
+"""OMPL's seeds are 32-bit unsigned, and OMPL takes 0 to mean "pick one": seeds are 1…MAX_SEED."""
 
 QUICK_TIME_LIMIT: float = 5.0
 """Time limit (s) of a ``--quick`` run's tasks."""
@@ -119,26 +127,46 @@ def _list(value: Any, key: str, path: str) -> list[Any]:
     items = value if isinstance(value, list) else [value]
     if not items:
         raise BatchError("must not be empty", path=path, key=key)
-    if len(set(map(repr, items))) != len(items):
-        raise BatchError("has repeated values", path=path, key=key)
+    _no_repeats(items, key, path)
     return items
+
+
+def _no_repeats(items: list[Any] | tuple[Any, ...], key: str, path: str) -> None:
+    if len({json.dumps(v, sort_keys=True) for v in items}) != len(items):
+        raise BatchError("has repeated values", path=path, key=key)
+
+
+def _names(value: Any, key: str, path: str, available: Any, what: str) -> list[str]:
+    names = _list(value, key, path)
+    for n in names:
+        if not isinstance(n, str) or n not in available:
+            raise BatchError(f"unknown {what} {n!r}; available: {', '.join(available)}",
+                             path=path, key=key)
+    return names
 
 
 def _seeds(value: Any, path: str) -> tuple[int, ...]:
     key = "grid.seeds"
     if isinstance(value, dict):
         _check_keys(value, {"first", "count"}, key, path)
-        first, count = value.get("first", 1), value.get("count")
-        if not isinstance(first, int) or isinstance(first, bool) or not isinstance(count, int) \
-                or isinstance(count, bool) or count < 1:
-            raise BatchError("needs integer 'first' and a positive integer 'count'", path=path,
-                             key=key)
-        return tuple(range(first, first + count))
-    seeds = _list(value, key, path)
+        first, count = value.get("first", 1), value.get("count", 0)
+        if not _is_int(first) or not _is_int(count) or count < 1:
+            raise BatchError("needs an integer 'first' and a positive integer 'count'",
+                             path=path, key=key)
+        if count > MAX_TASKS:
+            raise BatchError(f"count {count} is more than {MAX_TASKS} tasks", path=path, key=key)
+        seeds = list(range(first, first + count))
+    else:
+        seeds = _list(value, key, path)
     for s in seeds:
-        if not isinstance(s, int) or isinstance(s, bool) or s < 0:
-            raise BatchError(f"seeds are non-negative integers, not {s!r}", path=path, key=key)
+        if not _is_int(s) or not 1 <= s <= MAX_SEED:
+            raise BatchError(f"seeds are integers from 1 to {MAX_SEED}, not {s!r}", path=path,
+                             key=key)
     return tuple(seeds)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _positive(value: Any, key: str, path: str) -> float:
@@ -211,38 +239,44 @@ def load_batch(path: str | Path) -> BatchConfig:
         if not isinstance(s, str) or not s:
             raise BatchError(f"scenarios are names or paths, not {s!r}", path=spath,
                              key="grid.scenarios")
-        candidate = Path(s) if Path(s).is_absolute() else p.parent / s
-        source = candidate if candidate.is_file() else Path(s)
         try:
+            candidate = Path(s) if Path(s).is_absolute() else p.parent / s
+            source = candidate if candidate.is_file() else Path(s)
             scenario = load_scenario(source if source.is_file() else s)
         except RobotError as exn:
             raise BatchError(str(exn), path=spath, key="grid.scenarios") from None
+        except OSError as exn:
+            raise BatchError(f"{s[:80]!r}: {exn.strerror or exn}", path=spath,
+                             key="grid.scenarios") from None
         data[s] = scenario.source_data()
-    backends = _list(grid["equilibrium"], "grid.equilibrium", spath)
-    for b in backends:
-        if b not in BACKENDS:
-            raise BatchError(f"unknown equilibrium backend {b!r}; available: "
-                             f"{', '.join(BACKENDS)}", path=spath, key="grid.equilibrium")
-    planners = _list(grid["planners"], "grid.planners", spath)
-    for name in planners:
-        if name not in PLANNERS:
-            raise BatchError(f"unknown planner {name!r}; available: {', '.join(PLANNERS)}",
-                             path=spath, key="grid.planners")
+    backends = _names(grid["equilibrium"], "grid.equilibrium", spath, list(BACKENDS),
+                      "equilibrium backend")
+    planners = _names(grid["planners"], "grid.planners", spath, list(PLANNERS), "planner")
     limits = tuple(_positive(v, "grid.time_limit", spath)
                    for v in _list(grid["time_limit"], "grid.time_limit", spath))
+    _no_repeats(limits, "grid.time_limit", spath)
     settings = {name: _setting_values(name, v, defaults[name], spath)
                 for name, v in settings_raw.items()}
+    for name, values in settings.items():
+        _no_repeats(values, f"settings.{name}", spath)
     verify = run.get("verify", True)
     if not isinstance(verify, bool):
         raise BatchError(f"must be true or false, not {verify!r}", path=spath, key="run.verify")
     timeout = _positive(run["timeout"], "run.timeout", spath) if "timeout" in run else None
+    seeds = _seeds(grid["seeds"], spath)
+    size = len(scenarios) * len(seeds) * len(backends) * len(planners) * len(limits)
+    for values in settings.values():
+        size *= len(values)
+    if size > MAX_TASKS:
+        raise BatchError(f"the grid has {size} tasks, more than {MAX_TASKS}", path=spath,
+                         key="grid")
     name = batch.get("name", p.stem)
     description = batch.get("description", "")
     for key, v in (("batch.name", name), ("batch.description", description)):
         if not isinstance(v, str):
             raise BatchError("must be a string", path=spath, key=key)
     return BatchConfig(path=spath, name=name, description=description,
-                       scenarios=tuple(scenarios), seeds=_seeds(grid["seeds"], spath),
+                       scenarios=tuple(scenarios), seeds=seeds,
                        equilibrium=tuple(backends), planners=tuple(planners),
                        time_limits=limits, settings=settings, verify=verify, timeout=timeout,
                        text=text, scenario_data=data)

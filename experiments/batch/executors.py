@@ -4,9 +4,9 @@ Both run each task with :func:`experiments.batch.isolated.run_isolated` (a child
 a hard timeout) and yield ``(task, row)`` as tasks end, in completion order. Neither schedules
 anything itself beyond "at most N at a time": the local pool is a thread per worker slot, each
 waiting on its child process; on a cluster, Dask's scheduler places tasks, and re-runs on
-another worker the tasks of a worker that is lost (up to Dask's
-``distributed.scheduler.allowed-failures``, 3 by default, after which the task is recorded as
-an error).
+another worker the tasks of a worker that is lost (a task is given up, and recorded as an
+error, once more workers than Dask's ``distributed.scheduler.allowed-failures`` — 3 by
+default — died while running it).
 """
 
 from __future__ import annotations
@@ -18,8 +18,29 @@ from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from typing import Any
 
 from .errors import BatchError
-from .isolated import Stopped, allow_new, kill_all, run_isolated, run_on_worker
+from .isolated import Stopped, allow_new, kill_all, kill_tagged, run_isolated, run_on_worker
 from .task import Task, code_version
+
+
+class SchedulerLost(BatchError):
+    """The connection to the Dask scheduler was lost: nothing more is recorded."""
+
+
+def available_cores() -> int:
+    """Cores this process may use: its CPU affinity, capped by a cgroup v2 ``cpu.max`` quota
+    (containers, Slurm, taskset)."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        n = os.cpu_count() or 1
+    try:
+        with open("/sys/fs/cgroup/cpu.max") as f:
+            quota, period = f.read().split()[:2]
+        if quota != "max":
+            n = min(n, max(1, int(int(quota) // int(period))))
+    except (OSError, ValueError):
+        pass
+    return max(1, n)
 
 
 def _error_row(message: str, detail: str = "") -> dict[str, Any]:
@@ -28,10 +49,10 @@ def _error_row(message: str, detail: str = "") -> dict[str, Any]:
 
 
 class LocalPool:
-    """``workers`` tasks at a time on this machine (default: one per core)."""
+    """``workers`` tasks at a time on this machine (default: :func:`available_cores`)."""
 
     def __init__(self, workers: int | None = None):
-        n = workers if workers is not None else (os.cpu_count() or 1)
+        n = workers if workers is not None else available_cores()
         if n < 1:
             raise BatchError(f"--workers must be at least 1, not {n}")
         self.workers = n
@@ -84,7 +105,11 @@ class DaskCluster:
             raise BatchError(f"cannot reach the Dask scheduler at {address}: {exn}") from None
         self.address = address
         self.name = f"dask scheduler {address}"
-        self.workers = self.check_workers()
+        try:
+            self.workers = self.check_workers()
+        except BaseException:
+            self.client.close()
+            raise
 
     @staticmethod
     def _probe(address: str, timeout: float) -> None:
@@ -123,23 +148,27 @@ class DaskCluster:
         return len(versions)
 
     def run(self, tasks: list[Task]) -> Iterator[tuple[Task, dict[str, Any]]]:
-        """Submit every task; yields each as it ends (wherever it ran)."""
+        """Submit every task; yields each as it ends (wherever it ran). Raises
+        :class:`SchedulerLost` if the scheduler goes away (its futures are then cancelled:
+        they are not results)."""
         from distributed import as_completed
 
         tag = uuid.uuid4().hex[:8]
-        futures = {self.client.submit(run_on_worker, t.to_dict(), t.timeout,
+        futures = {self.client.submit(run_on_worker, t.to_dict(), t.timeout, tag,
                                       key=f"stanceplan-{t.key}-{tag}", pure=False): t
                    for t in tasks}
         try:
             for f in as_completed(list(futures), loop=self.client.loop):
-                task = futures[f]
+                task = futures.pop(f)
                 if f.status == "finished":
-                    yield task, f.result()
+                    row = f.result()
+                    f.release()
+                    yield task, row
                     continue
-                try:
-                    exn = f.exception()
-                except Exception as e:  # cancelled
-                    exn = e
+                if f.status == "cancelled" or self.client.status != "running":
+                    raise SchedulerLost(f"lost the Dask scheduler at {self.address} "
+                                        f"({len(futures) + 1} tasks unfinished)")
+                exn = f.exception()
                 name = type(exn).__name__
                 if name == "KilledWorker":
                     yield task, _error_row("the workers running this task died repeatedly "
@@ -147,7 +176,13 @@ class DaskCluster:
                 else:
                     yield task, _error_row(f"{name}: {exn}")
         finally:
-            self.client.cancel(list(futures))
+            if futures:
+                try:
+                    self.client.cancel(list(futures))
+                    # Dask cannot interrupt a running task: stop its process on the worker.
+                    self.client.run(kill_tagged, tag)
+                except Exception:  # the scheduler is gone: its workers' tasks time out
+                    pass
 
     def close(self) -> None:
         """Disconnect from the scheduler."""

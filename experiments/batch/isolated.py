@@ -28,7 +28,7 @@ from .task import canonical_json, code_version
 PARENT_POLL_S: float = 0.5
 """How often (s) a child checks that its parent is still alive."""
 
-_LIVE: set[subprocess.Popen] = set()
+_LIVE: dict[subprocess.Popen, str | None] = {}
 _LIVE_LOCK = threading.Lock()
 _STOPPING = threading.Event()
 
@@ -60,6 +60,16 @@ def kill_all() -> int:
     return len(procs)
 
 
+def kill_tagged(tag: str) -> int:
+    """Kill the running children started for the batch ``tag`` (run on each Dask worker when
+    a batch stops, since Dask cannot interrupt a running task); how many there were."""
+    with _LIVE_LOCK:
+        procs = [p for p, t in _LIVE.items() if t == tag]
+    for proc in procs:
+        _kill(proc)
+    return len(procs)
+
+
 def allow_new() -> None:
     """Undo :func:`kill_all`'s stop (a new batch starts in this process)."""
     _STOPPING.clear()
@@ -73,8 +83,10 @@ def _tail(path: Path, lines: int = 25) -> str:
     return "\n".join(text.rstrip().splitlines()[-lines:])
 
 
-def run_isolated(data: dict[str, Any], timeout: float) -> dict[str, Any]:
-    """Run the task ``data`` (:meth:`Task.to_dict`) in a child process; its result row."""
+def run_isolated(data: dict[str, Any], timeout: float, tag: str | None = None
+                 ) -> dict[str, Any]:
+    """Run the task ``data`` (:meth:`Task.to_dict`) in a child process; its result row.
+    ``tag`` names the batch, for :func:`kill_tagged`."""
     started = time.perf_counter()
     env = dict(os.environ)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -92,7 +104,7 @@ def run_isolated(data: dict[str, Any], timeout: float) -> dict[str, Any]:
                     [sys.executable, "-m", "experiments.batch.isolated", str(task_file),
                      str(result_file)], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
                     env=env, start_new_session=True)
-                _LIVE.add(proc)
+                _LIVE[proc] = tag
             try:
                 code = proc.wait(timeout)
             except subprocess.TimeoutExpired:
@@ -101,7 +113,7 @@ def run_isolated(data: dict[str, Any], timeout: float) -> dict[str, Any]:
                 code = None
             finally:
                 with _LIVE_LOCK:
-                    _LIVE.discard(proc)
+                    _LIVE.pop(proc, None)
         wall = time.perf_counter() - started
         if code is None:
             return {"status": "timeout", "message": f"killed at its timeout ({timeout:g} s)",
@@ -120,9 +132,10 @@ def run_isolated(data: dict[str, Any], timeout: float) -> dict[str, Any]:
                 "error": _tail(log_file), "wall_s": wall, "code_version": code_version()}
 
 
-def run_on_worker(data: dict[str, Any], timeout: float) -> dict[str, Any]:
+def run_on_worker(data: dict[str, Any], timeout: float, tag: str | None = None
+                  ) -> dict[str, Any]:
     """:func:`run_isolated` on a Dask worker, with the worker's address in the row."""
-    row = run_isolated(data, timeout)
+    row = run_isolated(data, timeout, tag)
     try:
         from distributed import get_worker
 

@@ -133,8 +133,9 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
     if not scenarios:
         return []
     paths = []
-    # Success vs time limit: the fraction of tasks that found a plan within T (a search with
-    # limit T runs the same seeded search up to T), with the grid's own limits as markers.
+    # Success vs time limit: the fraction of the tasks with the largest limit that found a
+    # plan within T (a search with limit T runs the same seeded search up to T, up to timing
+    # noise), with the success rate measured at each of the grid's limits as markers.
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.4),
                              squeeze=False)
     for ax, scen in zip(axes[0], scenarios, strict=True):
@@ -143,9 +144,10 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
             if not rs:
                 continue
             limit = max(r["time_limit"] for r in rs)
+            longest = [r for r in rs if r["time_limit"] == limit]
             t = np.linspace(0.0, limit, 200)
-            found = np.sort([r["time_s"] for r in rs if r["status"] == "found"])
-            rate = np.searchsorted(found, t, side="right") / len(rs)
+            found = np.sort([r["time_s"] for r in longest if r["status"] == "found"])
+            rate = np.searchsorted(found, t, side="right") / len(longest)
             (line,) = ax.plot(t, rate, label=b)
             for lim in sorted({r["time_limit"] for r in rs}):
                 at = [r for r in rs if r["time_limit"] == lim]
@@ -204,21 +206,45 @@ def _parquet(rows: list[dict[str, Any]], path: Path) -> bool:
     return True
 
 
-def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows: bool = False
-                 ) -> dict[str, Any]:
-    """Write the report of the store in ``folder``; the summary rows and written paths."""
+def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows: bool = False,
+                 run: int | None = None) -> dict[str, Any]:
+    """Write the report of the store in ``folder``; the summary rows and written paths.
+
+    Reports the tasks of the latest ``experiment run`` that has finished tasks (``run``: of
+    that run id; ``all_rows``: every stored task)."""
     folder = Path(folder)
     dest = Path(out) if out is not None else folder / "report"
     with ResultsStore(folder, writer=False) as store:
         runs = store.runs()
-        keys = None if all_rows or not runs else runs[-1]["task_keys"]
-        rows = store.rows(keys)
+        stored = store.rows()
+    keys: list[str] | None = None
+    chosen: dict[str, Any] | None = None
+    if run is not None:
+        chosen = next((r for r in runs if r["run_id"] == run), None)
+        if chosen is None:
+            raise StoreError(f"no run {run} (runs: {', '.join(str(r['run_id']) for r in runs)})",
+                             path=str(folder))
+    elif not all_rows:
+        have = {r["key"] for r in stored}
+        chosen = next((r for r in reversed(runs) if have & set(r["task_keys"])), None)
+    if chosen is not None:
+        keys = chosen["task_keys"]
+        wanted = set(keys)
+        rows = [r for r in stored if r["key"] in wanted]
+    else:
+        rows = stored
     if not rows:
         raise StoreError("no finished tasks to report yet", path=str(folder))
     try:
         dest.mkdir(parents=True, exist_ok=True)
+        return _write(rows, keys, chosen, folder, dest)
     except OSError as exn:
-        raise StoreError(f"cannot create folder: {exn.strerror or exn}", path=str(dest)) from None
+        raise StoreError(f"cannot write the report: {exn.strerror or exn}",
+                         path=str(getattr(exn, "filename", None) or dest)) from None
+
+
+def _write(rows: list[dict[str, Any]], keys: list[str] | None, chosen: dict[str, Any] | None,
+           folder: Path, dest: Path) -> dict[str, Any]:
     table_rows = [{c: (_settings_text(r[c]) if c == "settings" else r.get(c))
                    for c in TASK_COLUMNS} for r in rows]
     write_csv(dest / "tasks.csv", table_rows)
@@ -234,7 +260,8 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
     plots = _plots(rows, dest)
     expected = len(keys) if keys is not None else len(rows)
     versions = sorted({r["code_version"] for r in rows if r["code_version"]})
-    lines = [f"# Batch report: {runs[-1]['batch_name'] if runs else folder.name}", "",
+    title = chosen["batch_name"] if chosen else folder.name
+    lines = [f"# Batch report: {title}", "",
              f"{len(rows)} of {expected} tasks stored"
              + ("" if len(rows) == expected else " (the batch is unfinished: re-run it to "
                 "resume)") + f"; code {', '.join(versions)}.", "",

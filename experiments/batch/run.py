@@ -1,8 +1,9 @@
 """``stanceplan experiment run``: run a batch's tasks that the store does not hold yet.
 
 Re-running the same command resumes: tasks are keyed by their parameters and the code
-version (:func:`experiments.batch.task.task_key`), finished ones are skipped, ``rerun``
-forgets them first, ``retry_failed`` forgets only errors and timeouts. Each row is committed
+version (:func:`experiments.batch.task.task_key`), finished ones are skipped; ``rerun`` runs
+every task again (each old row is replaced when its task ends again, so an interrupted rerun
+loses nothing), ``retry_failed`` forgets only errors and timeouts first. Each row is committed
 as its task ends, so an interrupted batch (Ctrl-C, kill -9, a reboot) loses at most the tasks
 that were running.
 """
@@ -21,7 +22,7 @@ from typing import Any, TextIO
 
 from .config import BatchConfig
 from .errors import BatchError
-from .executors import DaskCluster, LocalPool
+from .executors import DaskCluster, LocalPool, SchedulerLost
 from .store import ResultsStore
 from .task import code_version
 
@@ -116,29 +117,39 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
         BatchInterrupted: stopped by Ctrl-C or SIGTERM (finished tasks are stored).
     """
     stream = stream or sys.stderr
+    if scheduler is not None and not scheduler.strip():
+        raise BatchError("--scheduler needs an address, e.g. tcp://10.0.0.5:8786")
+    if scheduler is not None and workers is not None:
+        raise BatchError("--workers applies to the local pool; Dask workers run as many tasks "
+                         "as their threads (dask worker --nthreads N)")
     tasks = config.tasks()
     by_key = {t.key: t for t in tasks}
     if len(by_key) != len(tasks):  # pragma: no cover - the grid's lists have no repeats
         raise BatchError("two tasks of the grid are identical", path=config.path)
-    executor: LocalPool | DaskCluster = (DaskCluster(scheduler) if scheduler
-                                         else LocalPool(workers))
     store = ResultsStore(out)
+    try:
+        executor: LocalPool | DaskCluster = (DaskCluster(scheduler) if scheduler is not None
+                                             else LocalPool(workers))
+    except BaseException:
+        store.close()
+        raise
     summary = BatchSummary(total=len(tasks), skipped=0, executor=executor.name)
     started = time.perf_counter()
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
     run_id = 0
+
+    def stored_now() -> int:
+        return len(set(store.statuses()) & set(by_key))
+
     try:
         for message in store.repairs:
             print(f"repaired: {message}", file=stream)
-        if rerun:
-            store.forget(by_key)
-        elif retry_failed:
+        if retry_failed:
             store.forget(k for k, s in store.statuses().items() if s in FAILED and k in by_key)
-        stored = store.statuses()
+        stored = {} if rerun else store.statuses()
         todo = [t for t in tasks if t.key not in stored]
         summary.skipped = len(tasks) - len(todo)
-        Path(out, "batch.toml").write_text(config.text)
         run_id = store.begin_run(batch_path=config.path, batch_name=config.name,
                                  batch_text=config.text, code_version=code_version(),
                                  executor=executor.name, keys=list(by_key),
@@ -156,9 +167,12 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
         try:
             for task, row in executor.run(todo):
                 if row.get("code_version") != mine:
-                    row = {"status": "error", "message": f"ran with stanceplan code "
-                           f"{row.get('code_version')}, this batch uses {mine}",
-                           "worker": row.get("worker"), "host": row.get("host")}
+                    where = row.get("worker") or row.get("host") or "this machine"
+                    raise BatchError(
+                        f"a task ran with stanceplan code {row.get('code_version')} on {where}, "
+                        f"but this batch started with {mine} (the checkout changed, or a "
+                        f"worker runs another one): {stored_now()} of {len(tasks)} tasks are "
+                        "stored; run the command again to continue with one code version")
                 store.record(task, row, run_id)
                 summary.counts[row["status"]] += 1
                 bar.update(task.label(), row)
@@ -168,9 +182,18 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
     except KeyboardInterrupt:
         if run_id:
             store.end_run(run_id, "interrupted")
-        stored_now = len(set(store.statuses()) & set(by_key))
-        raise BatchInterrupted(f"interrupted: {stored_now} of {len(tasks)} tasks are stored; "
-                               "run the same command again to resume") from None
+        again = ("run it again without --rerun to run only the tasks not re-run yet" if rerun
+                 else "run the same command again to resume")
+        raise BatchInterrupted(f"interrupted: {stored_now()} of {len(tasks)} tasks are stored; "
+                               f"{again}") from None
+    except SchedulerLost as exn:
+        store.end_run(run_id, "scheduler lost")
+        raise BatchError(f"{exn}: {stored_now()} of {len(tasks)} tasks are stored; run the "
+                         "command again to resume") from None
+    except BatchError:
+        if run_id:
+            store.end_run(run_id, "stopped")
+        raise
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)

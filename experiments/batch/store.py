@@ -109,6 +109,16 @@ class ResultsStore:
         except StoreError:
             self.close()
             raise
+        except sqlite3.OperationalError as exn:
+            self.close()
+            text = str(exn)
+            if "readonly" in text or "unable to open" in text or "disk I/O" in text \
+                    or "locked" in text:
+                raise StoreError(f"cannot use the results store ({text}): check the folder's "
+                                 "permissions and free space", path=str(self.path)) from None
+            raise StoreError(f"corrupt results store ({exn}); it was not modified: move it "
+                             "away (and re-run) or restore it from a copy",
+                             path=str(self.path)) from None
         except sqlite3.DatabaseError as exn:
             self.close()
             raise StoreError(f"corrupt results store ({exn}); it was not modified: move it "
@@ -119,7 +129,11 @@ class ResultsStore:
 
     # -- opening ---------------------------------------------------------------------------
     def _lock(self) -> None:
-        fd = os.open(self.folder / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.folder / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exn:
+            raise StoreError(f"cannot lock the folder: {exn.strerror or exn}",
+                             path=str(self.folder / LOCK_FILE)) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -215,8 +229,12 @@ class ResultsStore:
         if plan_json:
             final = self.plans / f"{key}.json"
             tmp = final.with_name(final.name + ".tmp")
-            tmp.write_text(plan_json)
-            tmp.replace(final)
+            try:
+                tmp.write_text(plan_json)
+                tmp.replace(final)
+            except OSError as exn:
+                raise StoreError(f"cannot write a plan file: {exn.strerror or exn}",
+                                 path=str(final)) from None
             values["plan_path"] = f"{PLANS_DIR}/{key}.json"
         else:
             values["plan_path"] = None
@@ -235,7 +253,8 @@ class ResultsStore:
                             f"({', '.join('?' for _ in cols)})", [values[c] for c in cols])
             self.db.execute("COMMIT")
         except BaseException:
-            self.db.execute("ROLLBACK")
+            if self.db.in_transaction:
+                self.db.execute("ROLLBACK")
             raise
 
     def forget(self, keys: Iterable[str]) -> int:
