@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import uuid
-from collections.abc import Iterator
+from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from typing import Any
 
@@ -58,7 +58,7 @@ class LocalPool:
         self.workers = n
         self.name = f"local pool ({n} worker{'s' if n > 1 else ''})"
 
-    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, dict[str, Any]]]:
+    def run(self, tasks: list[Task]) -> Generator[tuple[Task, dict[str, Any]], None, None]:
         """Run the tasks; yields each as it ends."""
         allow_new()
         pool = ThreadPoolExecutor(self.workers, thread_name_prefix="stanceplan-task")
@@ -147,7 +147,7 @@ class DaskCluster:
                              "install the same checkout on every machine")
         return len(versions)
 
-    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, dict[str, Any]]]:
+    def run(self, tasks: list[Task]) -> Generator[tuple[Task, dict[str, Any]], None, None]:
         """Submit every task; yields each as it ends (wherever it ran). Raises
         :class:`SchedulerLost` if the scheduler goes away (its futures are then cancelled:
         they are not results)."""

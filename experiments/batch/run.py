@@ -164,8 +164,9 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
                       flush=True)
         bar = _Progress(len(todo), stream, progress)
         mine = code_version()
+        results = executor.run(todo)
         try:
-            for task, row in executor.run(todo):
+            for task, row in results:
                 if row.get("code_version") != mine:
                     where = row.get("worker") or row.get("host") or "this machine"
                     raise BatchError(
@@ -177,6 +178,7 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
                 summary.counts[row["status"]] += 1
                 bar.update(task.label(), row)
         finally:
+            results.close()  # stops the tasks still running when the loop ends early
             bar.close()
         store.end_run(run_id, "complete")
     except KeyboardInterrupt:

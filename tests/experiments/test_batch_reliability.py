@@ -191,6 +191,45 @@ def test_a_killed_dask_worker_does_not_lose_its_tasks(scenarios, tmp_path):
     assert all(r["status"] == "not_found" for r in rows), [r["message"] for r in rows]
 
 
+def test_losing_the_scheduler_stops_the_batch_and_keeps_what_finished(scenarios, tmp_path):
+    from distributed import LocalCluster
+
+    batch = write_batch(scenarios, ["stuck"], seeds=[1, 2, 3, 4, 5, 6], time_limit=2.0,
+                        name="six.toml")
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None)
+    result: dict = {}
+
+    def run() -> None:
+        try:
+            run_batch(load_batch(batch), tmp_path, scheduler=cluster.scheduler_address,
+                      progress=False)
+        except BatchError as exn:
+            result["error"] = exn
+
+    runner = threading.Thread(target=run)
+    runner.start()
+    try:
+        assert wait_for(lambda: len(stored_rows(tmp_path)) >= 1, 120)
+    finally:
+        cluster.close()
+    runner.join(120)
+    assert not runner.is_alive()
+    assert "lost the Dask scheduler" in str(result["error"])
+    rows = stored_rows(tmp_path)
+    assert 1 <= len(rows) < 6 and all(r["status"] == "not_found" for r in rows)
+
+
+def test_a_change_of_code_version_mid_batch_stops_it(scenarios, tmp_path, monkeypatch):
+    import experiments.batch.run as run_module
+
+    batch = write_batch(scenarios, ["easy"], name="one.toml")
+    monkeypatch.setattr(run_module, "code_version", lambda: "0.0.0+edited")
+    with pytest.raises(BatchError, match=r"this batch started with 0\.0\.0"):
+        run_batch(load_batch(batch), tmp_path, workers=1, progress=False)
+    assert stored_rows(tmp_path) == []  # nothing stored under the wrong version
+
+
 def test_task_killed_at_its_timeout_or_by_a_signal(scenarios, tmp_path):
     batch = write_batch(scenarios, ["stuck"], time_limit=60.0, extra="[run]\ntimeout = 3\n",
                         name="slow.toml")
@@ -279,3 +318,9 @@ def test_command_line_run_and_report(scenarios, tmp_path):
     assert "| easy.json | test-sample |" in report.stdout
     for name in ("summary.csv", "summary.md", "tasks.csv", "success_vs_time_limit.png"):
         assert (tmp_path / "report" / name).exists()
+    again = subprocess.run([*STANCEPLAN, "experiment", "run", str(batch), "--out",
+                            str(tmp_path), "--rerun", "--quiet"], capture_output=True,
+                           text=True, timeout=180)
+    assert again.returncode == 0, again.stderr
+    assert "0 already stored, 2 run" in again.stdout
+    assert len(stored_rows(tmp_path)) == 2
