@@ -45,6 +45,13 @@ def _pct(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
 
+def _weighted(pairs: list[tuple[float | None, int | None]]) -> float | None:
+    """Mean of per-task rates weighted by their tasks' query counts."""
+    pairs = [(v, w) for v, w in pairs if v is not None and w]
+    total = sum(w for _, w in pairs if w)
+    return sum(v * w for v, w in pairs if v is not None and w) / total if total else None
+
+
 def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
               ) -> list[dict[str, Any]]:
     """One row per group (scenario, backend, planner, time limit, settings); with
@@ -86,8 +93,7 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
                                          / queries if queries else None),
             "socps_per_query": (sum(r["socps"] or 0 for r in ran) / queries
                                 if queries else None),
-            "cache_hit_rate": (sum(r["hits"] or 0 for r in ran) / queries
-                               if queries else None),
+            "cache_hit_rate": _weighted([(r["hit_rate"], r["cm_queries"]) for r in ran]),
             "stance_changes_median": _pct(changes, 50),
             "plans_verified": len(checked),
             "plans_failing_verify": failing,

@@ -174,7 +174,7 @@ def _task(seed: int = 1, backend: str = "test-sample") -> Task:
 
 def _row(status: str = "not_found", **kw) -> dict:
     return {"status": status, "message": "m", "time_s": 1.0, "code_version": code_version(),
-            "cm_queries": 10, "socps": 1, "hits": 9, "validity_checks": 12,
+            "cm_queries": 10, "socps": 1, "hits": 9, "hit_rate": 0.9, "validity_checks": 12,
             "validity_time_s": 0.5, "equilibrium_time_s": 0.1, **kw}
 
 
@@ -330,10 +330,11 @@ def test_summary_against_hand_computation(tmp_path):
         for seed, t in enumerate([2.0, 4.0, 6.0], start=1):
             store.record(_task(seed), _row("found", time_s=t, plan_json="{}", verified=seed != 3,
                                            stance_changes=seed), 1)
-        store.record(_task(4), _row("not_found", time_s=10.0), 1)
+        store.record(_task(4), _row("not_found", time_s=10.0, cm_queries=30, hit_rate=0.5), 1)
         store.record(_task(5), _row("timeout", cm_queries=None, socps=None, hits=None,
                                     time_s=None, validity_time_s=None), 1)
-        store.record(_task(1, "polygon"), _row("not_found", time_s=10.0, socps=0, hits=10), 1)
+        store.record(_task(1, "polygon"), _row("not_found", time_s=10.0, socps=0, hits=10,
+                                               hit_rate=1.0), 1)
         store.begin_run(batch_path="b", batch_name="hand", batch_text="", code_version="c",
                         executor="x", keys=[_task(s).key for s in range(1, 6)]
                         + [_task(1, "polygon").key], skipped=0)
@@ -344,8 +345,8 @@ def test_summary_against_hand_computation(tmp_path):
     assert ts["success_rate"] == pytest.approx(3 / 5)
     assert ts["time_median_s"] == pytest.approx(4.0)
     assert ts["time_p90_s"] == pytest.approx(5.6)
-    assert ts["socps_per_query"] == pytest.approx(4 / 40)   # the 4 tasks that ran
-    assert ts["cache_hit_rate"] == pytest.approx(36 / 40)
+    assert ts["socps_per_query"] == pytest.approx(4 / 60)   # the 4 tasks that ran
+    assert ts["cache_hit_rate"] == pytest.approx((3 * 10 * 0.9 + 30 * 0.5) / 60)
     assert ts["validity_us_per_check"] == pytest.approx(1e6 * 2.0 / 48)
     assert ts["plans_failing_verify"] == 1 and ts["verify_fail_fraction"] == pytest.approx(1 / 3)
     assert ts["stance_changes_median"] == 2
@@ -367,7 +368,7 @@ def test_summary_against_hand_computation(tmp_path):
 def test_summary_of_rows_is_grouped_per_settings():
     rows = [{"scenario": "s", "equilibrium": "socp", "planner": "P", "time_limit": 1.0,
              "settings": {"guided": g}, "status": "found", "time_s": 1.0, "cm_queries": 1,
-             "socps": 1, "hits": 0, "validity_checks": 1, "validity_time_s": 0.1,
+             "socps": 1, "hits": 0, "hit_rate": 0.0, "validity_checks": 1, "validity_time_s": 0.1,
              "equilibrium_time_s": 0.1, "verified": True, "stance_changes": 1}
             for g in (True, False)]
     assert [r["settings"] for r in summarise(rows)] == ["guided=False", "guided=True"]
