@@ -133,6 +133,7 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import ScalarFormatter
 
     scenarios = sorted({r["scenario"] for r in rows})
     backends = sorted({r["equilibrium"] for r in rows}, key=lambda b: _order(b, BACKEND_ORDER))
@@ -190,6 +191,9 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
         ax.set_title(scen)
         if any(not all(np.isnan(d)) for d in data):
             ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(ScalarFormatter())
+            ax.yaxis.set_minor_formatter(ScalarFormatter())
+            ax.tick_params(axis="y", which="minor", labelsize=7)
         ax.grid(alpha=0.3, axis="y")
     axes[0][0].set_ylabel("planning time of found plans (s)")
     fig.tight_layout()
