@@ -46,13 +46,16 @@ class BackendStats:
     queries: int = 0
     socps: int = 0
     hits: int = 0
+    lookups: int = 0
+    """Queries the testers answered themselves: :attr:`queries` plus the planner's own look-ups
+    in the same caches (CM targets); ``hits`` counts among these."""
     stances: int = 0
     time: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
         """Plain-data form."""
         return {"queries": self.queries, "socps": self.socps, "hits": self.hits,
-                "stances": self.stances, "time_s": self.time,
+                "lookups": self.lookups, "stances": self.stances, "time_s": self.time,
                 "socp_fraction": self.socps / self.queries if self.queries else 0.0}
 
 
@@ -93,6 +96,7 @@ class EquilibriumBackend:
         s = self._stats
         s.socps = sum(int(getattr(t, "socps", 0)) for t in self._testers.values())
         s.hits = sum(int(getattr(t, "hits", 0)) for t in self._testers.values())
+        s.lookups = sum(int(getattr(t, "queries", 0)) for t in self._testers.values())
         return s
 
 

@@ -117,7 +117,12 @@ def code_version() -> str:
 def _counts(stats: dict[str, Any], backend: str) -> dict[str, Any]:
     eq = stats["equilibrium"]
     queries = int(eq["queries"])
-    hits = queries if backend in LOOKUP_BACKENDS else int(eq.get("hits", 0))
+    if backend in LOOKUP_BACKENDS:  # a precomputed polygon answers every query
+        hits, hit_rate = queries, 1.0 if queries else None
+    else:  # the testers' own counts: validity queries and the planner's CM-target look-ups
+        hits = int(eq.get("hits", 0))
+        lookups = int(eq.get("lookups", queries))
+        hit_rate = hits / lookups if lookups else None
     search = stats["search"]
     return {
         "validity_checks": int(stats["validity"]["checks"]),
@@ -125,7 +130,7 @@ def _counts(stats: dict[str, Any], backend: str) -> dict[str, Any]:
         "cm_queries": queries, "socps": int(eq["socps"]), "hits": hits,
         "equilibrium_time_s": float(eq["time_s"]),
         "socps_per_query": eq["socps"] / queries if queries else None,
-        "hit_rate": hits / queries if queries else None,
+        "hit_rate": hit_rate,
         "nodes_expanded": int(search["nodes_expanded"]),
         "transitions_tried": int(search["transitions_tried"]),
         "one_step_time_s": float(search["time_one_step"]),
