@@ -18,7 +18,15 @@ from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from typing import Any
 
 from .errors import BatchError
-from .isolated import Stopped, allow_new, kill_all, kill_tagged, run_isolated, run_on_worker
+from .isolated import (
+    Stopped,
+    allow_new,
+    clean_stale_folders,
+    kill_all,
+    kill_tagged,
+    run_isolated,
+    run_on_worker,
+)
 from .task import Task, code_version
 
 
@@ -61,6 +69,7 @@ class LocalPool:
     def run(self, tasks: list[Task]) -> Generator[tuple[Task, dict[str, Any]], None, None]:
         """Run the tasks; yields each as it ends."""
         allow_new()
+        clean_stale_folders()
         pool = ThreadPoolExecutor(self.workers, thread_name_prefix="stanceplan-task")
         pending: dict[Future, Task] = {}
         queue = list(reversed(tasks))

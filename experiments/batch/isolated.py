@@ -70,6 +70,35 @@ def kill_tagged(tag: str) -> int:
     return len(procs)
 
 
+TMP_PREFIX = "stanceplan-task-"
+"""Task folders are ``TMP/stanceplan-task-PID-XXXX`` (PID: the process that runs the task)."""
+
+
+def clean_stale_folders() -> int:
+    """Remove the task folders left by batch processes that were killed (their PID is gone);
+    how many."""
+    import shutil
+
+    removed = 0
+    for folder in Path(tempfile.gettempdir()).glob(f"{TMP_PREFIX}*-*"):
+        try:
+            pid = int(folder.name[len(TMP_PREFIX):].split("-", 1)[0])
+        except ValueError:
+            continue
+        if pid == os.getpid():
+            continue
+        try:
+            os.kill(pid, 0)
+            continue  # alive
+        except ProcessLookupError:
+            pass
+        except PermissionError:
+            continue  # alive, someone else's
+        shutil.rmtree(folder, ignore_errors=True)
+        removed += 1
+    return removed
+
+
 def allow_new() -> None:
     """Undo :func:`kill_all`'s stop (a new batch starts in this process)."""
     _STOPPING.clear()
@@ -92,7 +121,7 @@ def run_isolated(data: dict[str, Any], timeout: float, tag: str | None = None
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env.setdefault(var, "1")  # one core per task: tasks run side by side
     env["STANCEPLAN_PARENT_PID"] = str(os.getpid())
-    with tempfile.TemporaryDirectory(prefix="stanceplan-task-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"{TMP_PREFIX}{os.getpid()}-") as tmp:
         task_file, result_file, log_file = (Path(tmp) / n for n in
                                             ("task.json", "result.json", "output.log"))
         task_file.write_text(canonical_json(data))

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 import sqlite3
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -156,6 +158,23 @@ def test_task_keys_depend_on_every_parameter_and_the_code(tmp_path):
     assert Task(**{**base.__dict__, "timeout": 5.0}).key == base.key  # a bound, not a parameter
     assert task_key(base.params(), code="other") != base.key
     assert base.key == task_key(base.params(), code=code_version())
+
+
+def test_task_folders_of_dead_batch_processes_are_removed(tmp_path, monkeypatch):
+    import tempfile
+
+    from experiments.batch.isolated import TMP_PREFIX, clean_stale_folders
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = tmp_path / f"{TMP_PREFIX}{dead.pid}-abc"
+    alive = tmp_path / f"{TMP_PREFIX}{os.getppid()}-def"
+    for d in (stale, alive):
+        d.mkdir()
+        (d / "task.json").write_text("{}")
+    assert clean_stale_folders() == 1
+    assert not stale.exists() and alive.exists()
 
 
 def test_code_version_names_the_package_and_a_hash():
