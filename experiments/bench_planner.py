@@ -19,8 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from experiments.paper.table import write_csv
-from planner import PlannerSettings, StancePlanner, verify_plan
+from experiments.batch.task import Task, run_task
+from experiments.paper.table import markdown_table, write_csv
+from planner import PlannerSettings, StancePlanner
 from robots import find_start_configuration, load_scenario
 
 SCENARIOS = ("climber-wall", "hyq-slope", "talos-wall-lean")
@@ -29,30 +30,27 @@ BACKENDS = ("test-sample", "socp", "project", "polygon", "linear")
 
 def run_one(name: str, backend: str, seed: int, time_limit: float, out: Path,
             guided: bool = True) -> dict[str, Any]:
-    """Plan once; the row of the table."""
+    """Plan once in this process (the batch runner's task, :func:`experiments.batch.run_task`);
+    the row of the table."""
     scenario = load_scenario(name)
-    q0, _ = find_start_configuration(scenario, seed=seed)
-    planner = StancePlanner(scenario, PlannerSettings(time_limit=time_limit, seed=seed,
-                                                      equilibrium=backend, guided=guided))
-    t0 = time.perf_counter()
-    result = planner.solve(q0)
-    elapsed = time.perf_counter() - t0
-    eq = result.stats["equilibrium"]
+    task = Task(scenario=name, scenario_data=scenario.source_data(), seed=seed,
+                equilibrium=backend, planner="KPIECE1", time_limit=time_limit,
+                settings={"guided": guided})
+    r = run_task(task.to_dict())
+    if r["status"] == "error":
+        raise RuntimeError(f"{name} {backend} seed {seed}: {r['message']}\n{r['error']}")
     row: dict[str, Any] = {
         "scenario": name, "backend": backend, "guided": guided, "seed": seed,
-        "found": result.found,
-        "transitions_tried": result.stats["search"]["transitions_tried"],
-        "transitions_failed": result.stats["search"]["transitions_failed"],
-        "time_s": elapsed, "stance_changes": result.stats.get("stance_changes"),
-        "validity_checks": result.stats["validity"]["checks"],
-        "equilibrium_time_s": eq["time_s"], "cm_queries": eq["queries"], "socps": eq["socps"],
-        "socp_fraction": eq["socp_fraction"], "message": result.message}
-    if result.plan is not None:
+        "found": r["status"] == "found", "transitions_tried": r["transitions_tried"],
+        "time_s": r["time_s"], "stance_changes": r.get("stance_changes"),
+        "validity_checks": r["validity_checks"], "validity_time_s": r["validity_time_s"],
+        "equilibrium_time_s": r["equilibrium_time_s"], "cm_queries": r["cm_queries"],
+        "socps": r["socps"], "socp_fraction": r["socps_per_query"], "message": r["message"]}
+    if r["plan_json"] is not None:
         path = out / f"{name}_{backend}{'' if guided else '_random'}_{seed}.json"
-        result.plan.save(path)
-        report = verify_plan(result.plan)
-        row.update(verified=report.ok, not_in_equilibrium=report.not_in_equilibrium,
-                   collisions=report.collisions, configurations=report.configurations,
+        path.write_text(r["plan_json"])
+        row.update(verified=r["verified"], not_in_equilibrium=r["not_in_equilibrium"],
+                   collisions=r["collisions"], configurations=r["configurations"],
                    plan=str(path))
     return row
 
@@ -155,14 +153,10 @@ def main(argv: list[str] | None = None) -> int:
                 write_csv(out / "planning.csv", rows)
     summary = summarise(rows)
     write_csv(out / "planning_summary.csv", summary)
-    cols = list(summary[0]) if summary else []
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in summary:
-        lines.append("| " + " | ".join(f"{v:.3g}" if isinstance(v, float) else str(v)
-                                        for v in r.values()) + " |")
-    (out / "planning_summary.md").write_text("\n".join(lines) + "\n")
+    text = markdown_table(summary, list(summary[0]) if summary else [])
+    (out / "planning_summary.md").write_text(text)
     (out / "planning.json").write_text(json.dumps(rows, indent=1, default=str))
-    print("\n".join(lines))
+    print(text, end="")
     return 0
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from equilibrium import TestSampleCache
-from experiments.paper.table import write_csv
+from experiments.paper.table import markdown_table, write_csv
 from robots import (
     StanceKinematics,
     find_start_configuration,
@@ -128,12 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "robots.json").write_text(json.dumps(rows, indent=1))
     cols = ["robot", "com_us", "residual_jacobian_us", "proj4_ms", "proj4_success",
             "proj3_ms", "proj3_success", "samples4_cm_in_region", "samples3_cm_in_region"]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in rows:
-        lines.append("| " + " | ".join(
-            f"{r.get(c):.3g}" if isinstance(r.get(c), float) else str(r.get(c)) for c in cols)
-            + " |")
-    text = "\n".join(lines) + "\n"
+    text = markdown_table(rows, cols)
     (out / "robots.md").write_text(text)
     print(text)
     return 0

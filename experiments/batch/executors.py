@@ -22,6 +22,7 @@ from .isolated import (
     Stopped,
     allow_new,
     clean_stale_folders,
+    error_row,
     kill_all,
     kill_tagged,
     run_isolated,
@@ -49,11 +50,6 @@ def available_cores() -> int:
     except (OSError, ValueError):
         pass
     return max(1, n)
-
-
-def _error_row(message: str, detail: str = "") -> dict[str, Any]:
-    return {"status": "error", "message": message, "error": detail or None,
-            "code_version": code_version()}
 
 
 class LocalPool:
@@ -85,7 +81,7 @@ class LocalPool:
                     if exn is None:
                         yield task, f.result()
                     elif not isinstance(exn, Stopped):  # pragma: no cover - a bug of ours
-                        yield task, _error_row(f"{type(exn).__name__}: {exn}")
+                        yield task, error_row("error", f"{type(exn).__name__}: {exn}")
         finally:
             kill_all()
             pool.shutdown(wait=True, cancel_futures=True)
@@ -180,10 +176,10 @@ class DaskCluster:
                 exn = f.exception()
                 name = type(exn).__name__
                 if name == "KilledWorker":
-                    yield task, _error_row("the workers running this task died repeatedly "
+                    yield task, error_row("error", "the workers running this task died repeatedly "
                                            f"(Dask gave up: {exn})")
                 else:
-                    yield task, _error_row(f"{name}: {exn}")
+                    yield task, error_row("error", f"{name}: {exn}")
         finally:
             if futures:
                 try:

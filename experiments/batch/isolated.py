@@ -104,6 +104,13 @@ def allow_new() -> None:
     _STOPPING.clear()
 
 
+def error_row(status: str, message: str, detail: str | None = None, **extra: Any
+              ) -> dict[str, Any]:
+    """The row of a task that produced no result of its own (``error`` or ``timeout``)."""
+    return {"status": status, "message": message, "error": detail or None,
+            "code_version": code_version(), **extra}
+
+
 def _tail(path: Path, lines: int = 25) -> str:
     try:
         text = path.read_text(errors="replace")
@@ -145,20 +152,18 @@ def run_isolated(data: dict[str, Any], timeout: float, tag: str | None = None
                     _LIVE.pop(proc, None)
         wall = time.perf_counter() - started
         if code is None:
-            return {"status": "timeout", "message": f"killed at its timeout ({timeout:g} s)",
-                    "error": _tail(log_file), "wall_s": wall, "code_version": code_version()}
+            return error_row("timeout", f"killed at its timeout ({timeout:g} s)",
+                             _tail(log_file), wall_s=wall)
         if code == 0 and result_file.exists():
             try:
                 row = json.loads(result_file.read_text())
             except (OSError, json.JSONDecodeError) as exn:
-                return {"status": "error", "message": f"unreadable result: {exn}",
-                        "error": _tail(log_file), "wall_s": wall,
-                        "code_version": code_version()}
+                return error_row("error", f"unreadable result: {exn}", _tail(log_file),
+                                 wall_s=wall)
             row["wall_s"] = wall
             return dict(row)
         how = f"killed by {_signal_name(code)}" if code < 0 else f"exit status {code}"
-        return {"status": "error", "message": f"task process died ({how})",
-                "error": _tail(log_file), "wall_s": wall, "code_version": code_version()}
+        return error_row("error", f"task process died ({how})", _tail(log_file), wall_s=wall)
 
 
 def run_on_worker(data: dict[str, Any], timeout: float, tag: str | None = None

@@ -12,12 +12,12 @@ store's latest ``experiment run`` are reported (``all_rows`` for every stored ta
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from experiments.paper.table import markdown_table as table_markdown
 from experiments.paper.table import write_csv
 
 from .errors import StoreError
@@ -102,16 +102,6 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
     return out
 
 
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "–"
-        return f"{v:.3g}"
-    return str(v)
-
-
 MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "tasks",
               "success_rate", "time_median_s", "time_p90_s", "validity_time_median_s",
               "validity_us_per_check", "equilibrium_us_per_query", "socps_per_query",
@@ -123,10 +113,7 @@ def markdown_table(summary: list[dict[str, Any]]) -> str:
     """The summary as a Markdown table (columns that are the same on every row omitted)."""
     cols = [c for c in MD_COLUMNS if c in ("scenario", "equilibrium")
             or len({str(r[c]) for r in summary}) > 1 or c not in GROUP]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in summary:
-        lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
-    return "\n".join(lines) + "\n"
+    return table_markdown(summary, cols)
 
 
 def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:

@@ -1,9 +1,10 @@
-"""CSV tables for the experiments (plain csv module)."""
+"""CSV and Markdown tables for the experiments (plain csv module)."""
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterable
+import math
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,3 +29,19 @@ def read_csv(path: Path) -> list[dict[str, str]]:
     """Read a CSV written by :func:`write_csv`."""
     with path.open(newline="") as f:
         return list(csv.DictReader(f))
+
+
+def format_cell(value: Any) -> str:
+    """A table cell: floats to 3 significant digits, missing values as an en dash."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def markdown_table(rows: Iterable[dict[str, Any]], columns: Sequence[str]) -> str:
+    """Dict rows as a Markdown table with the given columns (missing keys as an en dash)."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(format_cell(r.get(c)) for c in columns) + " |" for r in rows]
+    return "\n".join(lines) + "\n"

@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import threading
@@ -160,9 +161,10 @@ def test_sigterm_stops_the_batch_cleanly_and_it_resumes(scenarios, tmp_path):
     assert "run the same command again to resume" in err
     assert not _task_processes(proc.pid)  # its running task was stopped with it
     stored = len(stored_rows(tmp_path))
-    assert 1 <= stored < 3
+    assert 1 <= stored < 3  # stopped mid-run: its running task was not recorded
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stderr
+    assert f"{stored} already stored, {3 - stored} run" in done.stdout
     assert len(stored_rows(tmp_path)) == 3
 
 
@@ -217,7 +219,11 @@ def test_losing_the_scheduler_stops_the_batch_and_keeps_what_finished(scenarios,
     assert not runner.is_alive()
     assert "lost the Dask scheduler" in str(result["error"])
     rows = stored_rows(tmp_path)
+    # What finished before the loss is kept; nothing cancelled became an error row.
     assert 1 <= len(rows) < 6 and all(r["status"] == "not_found" for r in rows)
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    assert db.execute("SELECT state FROM runs").fetchall() == [("scheduler lost",)]
+    db.close()
 
 
 def test_a_change_of_code_version_mid_batch_stops_it(scenarios, tmp_path, monkeypatch):
