@@ -54,6 +54,10 @@ CM_TARGET_INSET: float = 0.03
 CM_TARGET_SPREAD: float = 0.04
 """Standard deviation (m) of the further CM targets around the first."""
 
+DEFAULT_MARGIN: float = 0.01
+"""Equilibrium margin (m) the planner keeps by default: the CM stays at least this far inside
+the support region of every stance it stands in (``--margin``)."""
+
 HOLD_DISTANCE_WEIGHT: float = 0.5
 """Weight (dimensionless) of a hold's distance from the limb's end-effector when candidate
 holds are ordered; their progress towards the goal (m) counts with weight 1."""
@@ -102,6 +106,8 @@ class PlannerSettings:
     random_samples: int = 2
     guided: bool = True
     max_contacts_removed_to: int = 3
+    margin: float = DEFAULT_MARGIN
+    """Equilibrium margin (m): the CM's distance from the support region's boundary."""
 
 
 @dataclass

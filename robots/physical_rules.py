@@ -1,0 +1,90 @@
+"""The physical rules a plan must obey, and their named tolerances (one specification).
+
+The planner's state-validity checker and ``stanceplan verify`` both apply these rules with
+these tolerances; ``verify`` implements them with its own code on the exact geometry.
+
+1. **Contacts stay put.** A *point* contact puts its contact point on the hold: the limb's
+   point (a foot sphere's centre, in the end frame) lies at ``hold + radius · normal`` (the
+   sphere rests on the hold's plane), within :data:`CONTACT_TOLERANCE`. A *surface* contact
+   (a sole, a palm: a polygon of corner points in the end frame, in the frame's plane z = z0)
+   fixes the end frame's pose: the frame's z axis is the hold's normal (within
+   :data:`SOLE_TILT_TOLERANCE`), the polygon's centroid lies on the hold's position, and the
+   frame's x axis points along the hold's heading (:func:`hold_frame`). Every corner lies on
+   the hold's plane (within :data:`CONTACT_TOLERANCE`) and, if the hold has a ``patch``, inside
+   it.
+2. **Only the contact feature touches.** A robot geometry may be inside the terrain only
+   within :data:`FEATURE_RADIUS` of an *active contact feature* (a point contact's contact
+   point; a surface contact's polygon), and there no deeper than :data:`PENETRATION_TOLERANCE`.
+   Active features are those of the stance's contacts and, during a step, the feature of the
+   limb that lifts off at its start (at its old hold) or touches down at its end (at its new
+   hold). Anywhere else any depth beyond :data:`SURFACE_TOLERANCE` is a collision. Self
+   collisions are checked on every pair the URDF/SRDF does not disable (and pairs already in
+   contact at the SRDF's reference posture, which the model's meshes overlap by design).
+3. **Equilibrium with a margin.** The horizontal CM lies in the support region of the stance
+   (eq. 6: every point contact, and every corner of every surface contact, a frictional point
+   contact with the hold's normal and friction), at distance at least the plan's ``margin``
+   from its boundary (checked by ``verify`` to within :data:`MARGIN_RELATIVE_TOLERANCE`).
+4. **Joints** within their limits (:data:`LIMIT_TOLERANCE`).
+5. **Continuity.** Consecutive configurations of a path are at most
+   :data:`MAX_CONFIGURATION_STEP` apart (:func:`planner.plan.configuration_distance`), and
+   consecutive steps share their boundary configuration.
+6. **Stance sequence.** A plan has at least one step; its first stance is the scenario's start;
+   consecutive stances differ by exactly one contact added or removed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+CONTACT_TOLERANCE: float = 1e-4
+"""Largest distance (m) between a contact point (or a sole's corner) and where it must be."""
+
+SOLE_TILT_TOLERANCE: float = math.radians(1.0)
+"""Largest angle (rad) between a standing sole's normal (its frame's z axis) and its hold's."""
+
+PENETRATION_TOLERANCE: float = 0.003
+"""Deepest penetration (m) of a contact feature into the terrain."""
+
+FEATURE_RADIUS: float = 0.02
+"""Distance (m) from an active contact point, or from a sole's polygon, within which the
+robot's geometry may touch the terrain (the foot's cap, the sole's rim)."""
+
+SURFACE_TOLERANCE: float = 1e-4
+"""Depth (m) inside the terrain below which a point counts as on its surface, not in it."""
+
+LIMIT_TOLERANCE: float = 1e-6
+"""Largest accepted joint-limit violation (rad or m)."""
+
+MAX_CONFIGURATION_STEP: float = 0.05
+"""Largest distance (m or rad, :func:`planner.plan.configuration_distance`) between consecutive
+configurations of a path; collisions between them are not checked."""
+
+MARGIN_RELATIVE_TOLERANCE: float = 0.01
+"""``verify`` certifies a margin of (1 − this) × the plan's margin (dimensionless): its
+polygonal certificate of a disc needs that slack."""
+
+HEADING_FALLBACK_COSINE: float = 0.5
+"""When world x projected on a hold's plane is shorter than this (dimensionless; the normal
+within 60° of ±x), the hold's reference heading is world z projected instead."""
+
+
+def hold_frame(normal, yaw: float = 0.0) -> np.ndarray:
+    """Orientation (3×3, columns x y z) a surface contact takes on a hold.
+
+    z is the hold's unit normal. The reference heading t0 is world x projected on the hold's
+    plane, or world z projected when that is shorter than :data:`HEADING_FALLBACK_COSINE`
+    (walls facing ±x); x = cos(yaw)·t0 + sin(yaw)·(z × t0), y = z × x.
+    """
+    z = np.asarray(normal, dtype=float)
+    z = z / np.linalg.norm(z)
+    ex = np.array([1.0, 0.0, 0.0])
+    t0 = ex - z * float(z @ ex)
+    if np.linalg.norm(t0) < HEADING_FALLBACK_COSINE:
+        ez = np.array([0.0, 0.0, 1.0])
+        t0 = ez - z * float(z @ ez)
+    t0 = t0 / np.linalg.norm(t0)
+    x = math.cos(yaw) * t0 + math.sin(yaw) * np.cross(z, t0)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
