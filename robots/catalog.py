@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .contact_model import ContactGeometry, rectangle
 from .paths import OWN_DATA, example_robot_data_robots, example_robot_data_share
 
 
@@ -16,7 +17,8 @@ class RobotSpec:
         name: the name :func:`robots.load` takes.
         urdf: path of the URDF, relative to its data folder.
         srdf: path of the SRDF (reference postures, disabled collision pairs), or ``None``.
-        limbs: limb name → end-effector frame used as a point contact.
+        limbs: limb name → end-effector frame (a point contact at its origin, with the foot
+            sphere found in the collision model, if any) or a :class:`ContactGeometry`.
         reference: name of the SRDF posture used as reference standing configuration.
         own: whether the files are ours (robots/data) or example-robot-data's.
         description: one line for ``stanceplan robots``.
@@ -25,7 +27,7 @@ class RobotSpec:
     name: str
     urdf: str
     srdf: str | None
-    limbs: dict[str, str]
+    limbs: dict[str, str | ContactGeometry]
     reference: str | None
     own: bool = False
     description: str = ""
@@ -66,16 +68,25 @@ CATALOG: dict[str, RobotSpec] = {
                   "standing", description="ANYbotics ANYmal B, simple model (30 kg)"),
         RobotSpec("solo12", "solo_description/robots/solo12.urdf",
                   "solo_description/srdf/solo.srdf",
-                  {"fl": "FL_FOOT", "fr": "FR_FOOT", "hl": "HL_FOOT", "hr": "HR_FOOT"},
+                  # Its feet are meshes: a sphere of radius 16.1 mm about the frame (the foot
+                  # mesh's farthest vertex from it).
+                  {limb: ContactGeometry(f"{limb.upper()}_FOOT", radius=0.0161)
+                   for limb in ("fl", "fr", "hl", "hr")},
                   "standing", description="ODRI Solo-12 quadruped (2.5 kg)"),
         RobotSpec("talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf",
-                  {"left_foot": "left_sole_link", "right_foot": "right_sole_link",
+                  # Flat soles: the footprint of the ankle link's collision mesh (its vertices
+                  # within 1 mm of the sole plane), in the sole frame. Hands touch with a
+                  # fingertip.
+                  {"left_foot": rectangle("left_sole_link", (-0.103, 0.092), (-0.055, 0.062)),
+                   "right_foot": rectangle("right_sole_link", (-0.103, 0.092), (-0.062, 0.055)),
                    "left_hand": "left_hand_contact", "right_hand": "right_hand_contact"},
                   "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)",
-                  # The hands touch with their fingertips, 12 cm beyond the gripper's base.
+                  # The hands touch with the tip of their first finger (the lowest vertex of its
+                  # collision mesh), 15 cm beyond the gripper's base.
                   extra_frames={
-                      "left_hand_contact": ("gripper_left_base_link", (0.0, 0.017, -0.122)),
-                      "right_hand_contact": ("gripper_right_base_link", (0.0, 0.017, -0.122)),
+                      "left_hand_contact": ("gripper_left_base_link", (0.0475, 0.0466, -0.1516)),
+                      "right_hand_contact": ("gripper_right_base_link",
+                                             (0.0475, 0.0466, -0.1516)),
                   }),
     )
 }

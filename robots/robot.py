@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from .catalog import CATALOG, RobotSpec
+from .contact_model import ContactGeometry
 from .exceptions import InvalidConfiguration, ModelDataError, UnknownLimb, UnknownRobot
 
 log = logging.getLogger(__name__)
@@ -27,6 +28,7 @@ class Robot:
         model, data: Pinocchio model and its data.
         collision_model, visual_model: Pinocchio geometry models.
         limbs: limb name → end-effector frame name.
+        contact_geometry: limb name → its :class:`ContactGeometry` (point or surface).
         limb_frames: limb name → frame id.
         mass: total mass (kg).
         q_ref: reference standing configuration (SRDF posture, or neutral).
@@ -48,12 +50,17 @@ class Robot:
         for name, (parent, offset) in spec.extra_frames.items():
             add_contact_frame(self.model, name, parent, offset)
         self.data = self.model.createData()
-        self.limbs = dict(spec.limbs)
+        self.contact_geometry: dict[str, ContactGeometry] = {}
+        self.limbs: dict[str, str] = {}
         self.limb_frames: dict[str, int] = {}
-        for limb, frame in self.limbs.items():
+        for limb, entry in spec.limbs.items():
+            frame = entry if isinstance(entry, str) else entry.frame
             if not self.model.existFrame(frame):
                 raise ModelDataError(f"{spec.name}: limb {limb}: no frame {frame!r}")
+            self.limbs[limb] = frame
             self.limb_frames[limb] = self.model.getFrameId(frame)
+            self.contact_geometry[limb] = (entry if isinstance(entry, ContactGeometry)
+                                           else self._foot_sphere(frame))
         srdf = spec.srdf_path()
         self.q_ref = pin.neutral(self.model)
         if srdf is not None and srdf.is_file():
@@ -68,6 +75,20 @@ class Robot:
             pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
         self.ignored_pairs: list[tuple[str, str]] = []
         self._drop_pairs_in_contact_at_reference()
+
+    def _foot_sphere(self, frame: str) -> ContactGeometry:
+        """A point contact at ``frame``: the collision sphere on the frame's joint that contains
+        the frame's origin, if there is one (its centre and radius), else the bare origin."""
+        fid = self.model.getFrameId(frame)
+        f = self.model.frames[fid]
+        for g in self.collision_model.geometryObjects:
+            if g.parentJoint != f.parentJoint or type(g.geometry).__name__ != "Sphere":
+                continue
+            centre = (f.placement.inverse() * g.placement).translation
+            if float(np.linalg.norm(centre)) <= g.geometry.radius:
+                return ContactGeometry(frame, (tuple(float(c) for c in centre),),
+                                       float(g.geometry.radius))
+        return ContactGeometry(frame)
 
     def _drop_pairs_in_contact_at_reference(self) -> None:
         """Remove self-collision pairs that touch in the reference posture (mesh overlaps of

@@ -43,8 +43,8 @@
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
   </joint>
   <link name="fl_foot">
-    <visual><geometry><sphere radius="0.012"/></geometry><material name="foot"/></visual>
-    <collision><geometry><sphere radius="0.012"/></geometry></collision>
+    <visual><geometry><sphere radius="0.02"/></geometry><material name="foot"/></visual>
+    <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="hl_hip_yaw" type="revolute">
     <parent link="base_link"/><child link="hl_coxa"/>
@@ -81,8 +81,8 @@
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
   </joint>
   <link name="hl_foot">
-    <visual><geometry><sphere radius="0.012"/></geometry><material name="foot"/></visual>
-    <collision><geometry><sphere radius="0.012"/></geometry></collision>
+    <visual><geometry><sphere radius="0.02"/></geometry><material name="foot"/></visual>
+    <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="hr_hip_yaw" type="revolute">
     <parent link="base_link"/><child link="hr_coxa"/>
@@ -119,8 +119,8 @@
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
   </joint>
   <link name="hr_foot">
-    <visual><geometry><sphere radius="0.012"/></geometry><material name="foot"/></visual>
-    <collision><geometry><sphere radius="0.012"/></geometry></collision>
+    <visual><geometry><sphere radius="0.02"/></geometry><material name="foot"/></visual>
+    <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="fr_hip_yaw" type="revolute">
     <parent link="base_link"/><child link="fr_coxa"/>
@@ -157,7 +157,7 @@
     <origin xyz="0.2 0 0" rpy="0 0 0"/>
   </joint>
   <link name="fr_foot">
-    <visual><geometry><sphere radius="0.012"/></geometry><material name="foot"/></visual>
-    <collision><geometry><sphere radius="0.012"/></geometry></collision>
+    <visual><geometry><sphere radius="0.02"/></geometry><material name="foot"/></visual>
+    <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
 </robot>

@@ -20,7 +20,9 @@ SEGMENTS = (("coxa", 0.05, 0.2, 0.025), ("femur", 0.18, 0.4, 0.018), ("tibia", 0
 LIMBS = (("fl", 45.0), ("hl", 135.0), ("hr", 225.0), ("fr", 315.0))
 JOINTS = (("hip_yaw", "0 0 1", -1.0, 1.0), ("hip_pitch", "0 1 0", -1.6, 1.6),
           ("knee", "0 1 0", -0.2, 2.6))
-FOOT_RADIUS = 0.012
+FOOT_RADIUS = 0.02
+"""Foot sphere radius (m): larger than the tibia's (0.015 m), so that the sphere contains the
+tibia's end and only the foot touches a hold."""
 
 
 def _cylinder_inertia(m: float, r: float, h: float, axis: str) -> str:
