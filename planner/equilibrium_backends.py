@@ -81,11 +81,13 @@ class EquilibriumBackend:
             self._stats.stances += 1
         return t
 
-    def contains(self, key: Hashable, stance: Stance, cm_xy) -> bool:
-        """Whether the CM at ``cm_xy`` (m) is in equilibrium for the stance ``key``."""
+    def contains(self, key: Hashable, stance: Stance, cm_xy, margin: float = 0.0) -> bool:
+        """Whether the CM at ``cm_xy`` (m) is in equilibrium for the stance ``key``, at least
+        ``margin`` (m) inside this backend's region."""
         t = self.tester(key, stance)
         start = time.perf_counter()
-        answer = bool(t.contains(cm_xy))  # type: ignore[attr-defined]
+        answer = bool(t.contains(cm_xy, margin=margin) if margin  # type: ignore[attr-defined]
+                      else t.contains(cm_xy))  # type: ignore[attr-defined]
         self._stats.time += time.perf_counter() - start
         self._stats.queries += 1
         return answer

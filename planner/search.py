@@ -209,7 +209,7 @@ class StancePlanner:
         if key not in self._validity:
             self._validity[key] = StanceValidity(
                 self.robot, self.terrain, contacts, self.equilibrium_stance(contacts),
-                self.backend, self.checker, self.validity_stats, self._holds)
+                self.backend, self.checker, self.validity_stats, self.settings.margin)
         return self._validity[key]
 
     def guide_cache(self, contacts: Contacts) -> TestSampleCache:
@@ -338,10 +338,13 @@ class StancePlanner:
                 cache = self.guide_cache(rest)
                 if not cache.inner.size:
                     continue  # the robot cannot stand without this limb
-                # T1: on σ's manifold, valid for σ − L (CM inside its region).
+                # T1: on σ's manifold, valid for σ − L (CM inside its region), L still
+                # touching its hold.
                 kin_here = self.kinematics(node.contacts)
-                t1 = node.x if self.validity(rest)(node.x) else self._sample(
-                    kin_here, node.x, self.validity(rest), rest)
+                old_hold = node.contacts[limb]
+                with self.validity(rest).swinging(limb, [old_hold]):
+                    t1 = node.x if self.validity(rest)(node.x) else self._sample(
+                        kin_here, node.x, self.validity(rest), rest)
                 if t1 is None:
                     self.stats.transitions_failed += 1
                     continue
@@ -356,8 +359,9 @@ class StancePlanner:
                     self.stats.transitions_tried += 1
                     new = dict(rest)
                     new[limb] = hold
-                    t2 = self._sample(self.kinematics(new), t1, self.validity(rest), rest,
-                                      keep_cm=True)
+                    with self.validity(rest).swinging(limb, [old_hold, hold]):
+                        t2 = self._sample(self.kinematics(new), t1, self.validity(rest), rest,
+                                          keep_cm=True)
                     if t2 is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
@@ -368,7 +372,8 @@ class StancePlanner:
                         if path_a is None:
                             self.stats.transitions_failed += 1
                             break
-                    path_b = self._one_step(rest, t1, t2, deadline)
+                    with self.validity(rest).swinging(limb, [old_hold, hold]):
+                        path_b = self._one_step(rest, t1, t2, deadline)
                     if path_b is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
@@ -383,10 +388,12 @@ class StancePlanner:
                     self.stats.transitions_tried += 1
                     new = dict(node.contacts)
                     new[limb] = hold
-                    t2 = self._sample(self.kinematics(new), node.x,
-                                      self.validity(node.contacts), node.contacts, keep_cm=True)
-                    path = None if t2 is None else self._one_step(node.contacts, node.x, t2,
-                                                                 deadline)
+                    with self.validity(node.contacts).swinging(limb, [hold]):
+                        t2 = self._sample(self.kinematics(new), node.x,
+                                          self.validity(node.contacts), node.contacts,
+                                          keep_cm=True)
+                        path = None if t2 is None else self._one_step(node.contacts, node.x,
+                                                                     t2, deadline)
                     if t2 is None or path is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
@@ -400,7 +407,8 @@ class StancePlanner:
         deadline = started + self.settings.time_limit
         seed_ompl(self.settings.seed)
         if q_start is None:
-            q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed)
+            q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed,
+                                                  margin=self.settings.margin)
         start = _Node(dict(self.scenario.start_stance), self.robot.to_x(q_start), 0, None, [])
         if not self.validity(start.contacts)(start.x):
             if self.backend.exact:
@@ -504,7 +512,7 @@ class StancePlanner:
         return Plan(
             robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
             gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in self.terrain.holds],
-            limbs=dict(robot.limbs),
+            limbs={limb: g.to_plan() for limb, g in robot.contact_geometry.items()},
             stances=[[{"limb": k, "hold": v} for k, v in sorted(s.items())] for s in stances],
             steps=steps, boxes=[b.to_dict() for b in self.terrain.boxes],
             package_dirs=robot.spec.package_dirs(),
@@ -512,7 +520,18 @@ class StancePlanner:
             ignored_pairs=[list(p) for p in robot.ignored_pairs],
             extra_frames={name: {"parent": parent, "offset": list(offset)}
                           for name, (parent, offset) in robot.spec.extra_frames.items()},
-            resolution=self.settings.resolution, stats=stats)
+            resolution=self.settings.resolution, stats=stats, **self._plan_extras())
+
+    def _plan_extras(self) -> dict[str, Any]:
+        """The plan-file keys of the contact-model and margin work (see planner/plan.py)."""
+        extras: dict[str, Any] = {}
+        fields = getattr(Plan, "__dataclass_fields__", {})
+        if "margin" in fields:
+            extras["margin"] = self.settings.margin
+        if "start" in fields:
+            extras["start"] = [{"limb": k, "hold": v}
+                               for k, v in sorted(self.scenario.start_stance.items())]
+        return extras
 
 
 def plan_scenario(scenario: Scenario, settings: PlannerSettings | None = None, **kwargs: Any

@@ -1,15 +1,17 @@
 """The state-validity test of F_σ: joint limits, equilibrium, collisions (cheapest first).
 
-A configuration is valid for stance σ when its joints are within limits, its CM is in σ's
-support region (asked of the equilibrium backend, per-stance), and nothing collides. The end
-bodies of σ's limbs may touch the terrain (they stand on holds); so may a free limb's end body
-within :data:`TOUCH_RADIUS` of a hold (lifting off or touching down). Collisions are checked
-last: they cost 30–600 µs, the others about 1 µs.
+A configuration is valid for stance σ when its joints are within limits, its CM is at least the
+planner's margin inside σ's support region (asked of the equilibrium backend, per stance), and
+nothing touches the terrain but the active contact features (:mod:`robots.physical_rules`,
+rule 2; :class:`robots.CollisionChecker`): σ's contacts, and while a limb swings, its feature at
+the hold it lifts off or touches down on (:meth:`StanceValidity.swinging`). Collisions are
+checked last: they cost 30–600 µs, the others about 1 µs.
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable
+from collections.abc import Hashable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from time import perf_counter
 
@@ -18,11 +20,10 @@ import pinocchio as pin
 
 from equilibrium import Stance
 from robots import CollisionChecker, Robot, Terrain
+from robots.collision import stance_features
+from robots.physical_rules import LIMIT_TOLERANCE
 
 from .equilibrium_backends import EquilibriumBackend
-
-TOUCH_RADIUS: float = 0.04
-"""Distance (m) from a hold within which a free end-effector's body may touch the terrain."""
 
 
 @dataclass
@@ -56,38 +57,40 @@ class StanceValidity:
         backend: the equilibrium backend (its per-stance tester is reused across queries).
         checker: collision checker.
         stats: counters shared by every stance of a search.
+        margin: the CM's required distance (m) inside the support region.
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, contacts: dict[str, int], stance: Stance,
                  backend: EquilibriumBackend, checker: CollisionChecker, stats: ValidityStats,
-                 hold_positions: np.ndarray | None = None):
+                 margin: float = 0.0):
         self.robot = robot
+        self.terrain = terrain
         self.contacts = dict(contacts)
         self.key: Hashable = stance_key(self.contacts)
         self.stance = stance
         self.backend = backend
         self.checker = checker
         self.stats = stats
-        self.free_limbs = [limb for limb in robot.limbs if limb not in self.contacts]
-        self._free_frames = [robot.limb_frame(limb) for limb in self.free_limbs]
-        self._holds = (np.array([h.position for h in terrain.holds]) if hold_positions is None
-                       else hold_positions)
-        self._lower = robot.lower
-        self._upper = robot.upper
+        self.margin = float(margin)
+        self.features = stance_features(terrain, self.contacts)
+        self._lower = robot.lower - LIMIT_TOLERANCE
+        self._upper = robot.upper + LIMIT_TOLERANCE
         self._model = robot.model
         self._data = robot.model.createData()
 
-    def touching(self, q: np.ndarray) -> list[str]:
-        """Limbs whose end body may touch the terrain at q: the stance's, and free limbs near
-        a hold."""
-        limbs = list(self.contacts)
-        if self.free_limbs:
-            pin.framesForwardKinematics(self._model, self._data, q)
-            for limb, f in zip(self.free_limbs, self._free_frames, strict=True):
-                p = self._data.oMf[f].translation
-                if float(np.min(np.linalg.norm(self._holds - p, axis=1))) <= TOUCH_RADIUS:
-                    limbs.append(limb)
-        return limbs
+    @contextmanager
+    def swinging(self, limb: str, holds: Sequence[int]) -> Iterator[None]:
+        """While inside, ``limb`` (free in this stance) may touch the terrain with its contact
+        feature at these holds (the one it lifts off, the one it touches down on)."""
+        if limb in self.contacts:
+            raise ValueError(f"{limb} stands in this stance: it does not swing")
+        saved = self.features
+        self.features = dict(saved)
+        self.features[limb] = [self.terrain.hold(h) for h in holds]
+        try:
+            yield
+        finally:
+            self.features = saved
 
     def valid_q(self, q: np.ndarray) -> bool:
         """Whether the configuration q is in F_σ (closure assumed: the planner stays on the
@@ -97,14 +100,15 @@ class StanceValidity:
         t0 = perf_counter()
         try:
             j = q[7:]
-            if np.any(j < self._lower - 1e-9) or np.any(j > self._upper + 1e-9):
+            if (j < self._lower).any() or (j > self._upper).any():
                 stats.limit_failures += 1
                 return False
             com = pin.centerOfMass(self._model, self._data, q, False)
-            if not self.backend.contains(self.key, self.stance, (float(com[0]), float(com[1]))):
+            if not self.backend.contains(self.key, self.stance, (float(com[0]), float(com[1])),
+                                         self.margin):
                 stats.equilibrium_failures += 1
                 return False
-            if self.checker.in_collision(q, self.touching(q)):
+            if self.checker.in_collision(q, self.features):
                 stats.collision_failures += 1
                 return False
             return True

@@ -1,22 +1,49 @@
-"""Self-collision and robot–terrain collision checks (Pinocchio with its coal backend).
+"""Self- and terrain collisions under one rule: only the contact feature may touch.
 
-The robot's collision geometry (SRDF-disabled pairs removed) is joined with the terrain's
-boxes; robot–terrain pairs are added for every robot geometry. For a stance, the terrain pairs
-of each contact limb's last body (the one carrying its end-effector, and any body below it,
-such as a gripper's fingers) are switched off: that body touches the terrain at its hold by
-design.
+The rule is :mod:`robots.physical_rules`' rule 2: a robot geometry may be inside the terrain
+only within :data:`~robots.physical_rules.FEATURE_RADIUS` of an *active contact feature* and
+there no deeper than :data:`~robots.physical_rules.PENETRATION_TOLERANCE`; anywhere else a
+collision is a collision. Active features are those of the stance's contacts and of a swinging
+limb at the hold it lifts off or touches down on (:class:`ActiveFeatures`).
+
+How it is checked (the planner's implementation; ``stanceplan verify`` has its own):
+
+* every self pair, and every robot–terrain pair except those of the geometries near an active
+  limb's end, goes to coal (Pinocchio's ``computeCollisions``, stopping at the first);
+* the geometries of an active limb's end body (the body carrying its end frame and any body
+  below it) are tested against the terrain boxes with points sampled on their surfaces every
+  :data:`SAMPLE_SPACING` (mesh vertices and points on the triangles; parametric points on
+  spheres, cylinders, capsules and boxes), after a bounding-sphere cull: each sample inside a
+  box must be within the feature radius of the limb's feature (as it is at q, and as the hold
+  places it) and no deeper than the tolerance.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from .contact_model import ContactGeometry
+from .physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from .robot import Robot
-from .terrain import Terrain
+from .terrain import Hold, Terrain
+
+SAMPLE_SPACING: float = 0.005
+"""Spacing (m) of the points sampled on the surface of the geometries tested with the feature
+rule; penetration between samples is under spacing²/(8·curvature radius)."""
+
+CLUSTERS_PER_AXIS: int = 4
+"""A geometry's samples are grouped in grid cells of a quarter of its bounding radius (at least
+two sample spacings); a cell's bounding sphere culls its points against each box."""
+
+ActiveFeatures = Mapping[str, Sequence[Hold]]
+"""Limb → the holds at which its contact feature may touch the terrain (a standing limb: its
+hold; a swinging limb: the hold it lifts off and/or the one it touches down on)."""
 
 
 def _subtree(robot: Robot, joint: int) -> set[int]:
@@ -28,16 +55,164 @@ def _subtree(robot: Robot, joint: int) -> set[int]:
     return out
 
 
+def _fibonacci_sphere(radius: float, spacing: float) -> np.ndarray:
+    n = max(12, math.ceil(4 * math.pi * radius ** 2 / spacing ** 2))
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = math.pi * (1 + 5 ** 0.5) * k
+    rho = np.sqrt(1 - z ** 2)
+    return radius * np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+
+
+def _disc(radius: float, spacing: float, z: float) -> np.ndarray:
+    pts = [np.array([[0.0, 0.0, z]])]
+    rings = max(1, math.ceil(radius / spacing))
+    for i in range(1, rings + 1):
+        r = radius * i / rings
+        m = max(6, math.ceil(2 * math.pi * r / spacing))
+        a = 2 * math.pi * np.arange(m) / m
+        pts.append(np.column_stack([r * np.cos(a), r * np.sin(a), np.full(m, z)]))
+    return np.vstack(pts)
+
+
+def _tube(radius: float, length: float, spacing: float) -> np.ndarray:
+    m = max(6, math.ceil(2 * math.pi * radius / spacing))
+    rows = max(2, math.ceil(length / spacing) + 1)
+    a = 2 * math.pi * np.arange(m) / m
+    z = np.linspace(-length / 2, length / 2, rows)
+    A, Z = np.meshgrid(a, z)
+    return np.column_stack([radius * np.cos(A.ravel()), radius * np.sin(A.ravel()), Z.ravel()])
+
+
+def _triangles(vertices: np.ndarray, triangles: np.ndarray, spacing: float) -> np.ndarray:
+    """Mesh vertices, points along every edge at most ``spacing`` apart, and points inside
+    every triangle at a density of about 2 per spacing² (a fixed low-discrepancy pattern)."""
+    pts = [vertices]
+    if not len(triangles):
+        return vertices
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    for p, q in ((a, b), (b, c), (c, a)):
+        length = np.linalg.norm(q - p, axis=1)
+        n = np.ceil(length / spacing).astype(int)
+        for i in np.flatnonzero(n > 1):
+            t = np.arange(1, n[i]) / n[i]
+            pts.append(p[i] + np.outer(t, q[i] - p[i]))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    count = np.floor(2 * area / spacing ** 2).astype(int)
+    for i in np.flatnonzero(count > 0):
+        k = np.arange(count[i]) + 0.5
+        u = (k * 0.7548776662466927) % 1.0  # the plastic number's R2 sequence
+        v = (k * 0.5698402909980532) % 1.0
+        flip = u + v > 1
+        u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+        pts.append(a[i] + np.outer(u, b[i] - a[i]) + np.outer(v, c[i] - a[i]))
+    return np.vstack(pts)
+
+
+def surface_samples(geometry, spacing: float = SAMPLE_SPACING) -> np.ndarray:
+    """Points (k × 3, m) on the surface of a coal geometry, in its own frame."""
+    kind = type(geometry).__name__
+    if kind == "Sphere":
+        return _fibonacci_sphere(geometry.radius, spacing)
+    if kind == "Cylinder":
+        h = 2 * geometry.halfLength
+        return np.vstack([_tube(geometry.radius, h, spacing),
+                          _disc(geometry.radius, spacing, h / 2),
+                          _disc(geometry.radius, spacing, -h / 2)])
+    if kind == "Capsule":
+        h = 2 * geometry.halfLength
+        cap = _fibonacci_sphere(geometry.radius, spacing)
+        top, bottom = cap[cap[:, 2] >= 0], cap[cap[:, 2] < 0]
+        return np.vstack([_tube(geometry.radius, h, spacing), top + [0, 0, h / 2],
+                          bottom - [0, 0, h / 2]])
+    if kind == "Box":
+        half = np.asarray(geometry.halfSide, dtype=float)
+        pts = []
+        for axis in range(3):
+            others = [a for a in range(3) if a != axis]
+            g = [np.linspace(-half[a], half[a], max(2, math.ceil(2 * half[a] / spacing) + 1))
+                 for a in others]
+            U, V = np.meshgrid(*g)
+            for sign in (-1.0, 1.0):
+                p = np.empty((U.size, 3))
+                p[:, axis] = sign * half[axis]
+                p[:, others[0]] = U.ravel()
+                p[:, others[1]] = V.ravel()
+                pts.append(p)
+        return np.vstack(pts)
+    if hasattr(geometry, "vertices"):
+        vertices = np.asarray(geometry.vertices(), dtype=float)
+        count = int(getattr(geometry, "num_tris", 0))
+        triangles = np.array([[t[0], t[1], t[2]] for t in
+                              (geometry.tri_indices(i) for i in range(count))],
+                             dtype=int).reshape(-1, 3)
+        return _triangles(vertices, triangles, spacing)
+    raise NotImplementedError(f"no surface sampling for {kind} geometries")
+
+
+def box_depth(points: np.ndarray, centre: np.ndarray, rotation: np.ndarray,
+              half: np.ndarray) -> np.ndarray:
+    """Depth (m) of each point inside a box (negative: its distance outside)."""
+    local = (points - centre) @ rotation
+    d = np.abs(local) - half
+    outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
+    inside = np.minimum(np.max(d, axis=1), 0.0)
+    return -(outside + inside)
+
+
+def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Distance (m) from each point to a planar convex polygon (its corners, k × 3, in order)."""
+    c0 = corners[0]
+    n = np.cross(corners[1] - c0, corners[2] - c0)
+    n /= np.linalg.norm(n)
+    height = (points - c0) @ n
+    flat = points - np.outer(height, n)
+    inside = np.ones(len(points), dtype=bool)
+    edge = np.full(len(points), np.inf)
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        ab = b - a
+        inside &= (np.cross(ab, flat - a) @ n) >= 0
+        s = np.clip(((flat - a) @ ab) / float(ab @ ab), 0.0, 1.0)
+        edge = np.minimum(edge, np.linalg.norm(flat - a - np.outer(s, ab), axis=1))
+    return np.sqrt(height ** 2 + np.where(inside, 0.0, edge) ** 2)
+
+
+def _clusters(points: np.ndarray, size: float
+              ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Group points by grid cell: cell centres (mean), bounding radii, member indices."""
+    cells = np.floor(points / size).astype(np.int64)
+    _, label = np.unique(cells, axis=0, return_inverse=True)
+    label = label.ravel()
+    members = [np.flatnonzero(label == k) for k in range(int(label.max()) + 1)]
+    centres = np.array([points[m].mean(axis=0) for m in members])
+    radii = np.array([float(np.max(np.linalg.norm(points[m] - c, axis=1)))
+                      for m, c in zip(members, centres, strict=True)])
+    return centres, radii, members
+
+
+@dataclass(frozen=True)
+class FeatureViolation:
+    """A point of a limb's geometry inside the terrain where the rule forbids it."""
+
+    geometry: str
+    terrain: str
+    depth: float
+    """How deep (m) the worst point is."""
+    near_feature: bool
+    """Whether it is within the feature radius (then it is too deep)."""
+
+
 class CollisionChecker:
-    """Collision queries for one robot in one terrain.
+    """Collision queries for one robot in one terrain under the contact-feature rule.
 
     Args:
         robot: the robot.
-        terrain: obstacles (boxes).
+        terrain: obstacles (boxes) and holds.
     """
 
     def __init__(self, robot: Robot, terrain: Terrain):
         self.robot = robot
+        self.terrain = terrain
         gm = robot.collision_model.clone()
         self.self_pairs = len(gm.collisionPairs)
         robot_geoms = list(range(gm.ngeoms))
@@ -54,42 +229,131 @@ class CollisionChecker:
         self.geometry_data = pin.GeometryData(gm)
         self._data = robot.model.createData()
         self._pair_index = {(p.first, p.second): k for k, p in enumerate(gm.collisionPairs)}
-        # Geometries of each limb's end-effector body.
+        self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)
+        self._box_rotation = [b.rotation_matrix() for b in terrain.boxes]
+        self._box_half = np.array([b.size for b in terrain.boxes]).reshape(-1, 3) / 2
+        self._box_radius = np.linalg.norm(self._box_half, axis=1)
+        self._box_names = [b.name for b in terrain.boxes]
+        # Geometries of each limb's end body, with their surface samples.
         self.limb_bodies: dict[str, list[int]] = {}
+        self._samples: dict[int, np.ndarray] = {}
+        self._sample_radius: dict[int, float] = {}
+        self._clusters: dict[int, tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
         for limb, fid in robot.limb_frames.items():
             subtree = _subtree(robot, robot.model.frames[fid].parentJoint)
             self.limb_bodies[limb] = [g for g in robot_geoms
                                       if gm.geometryObjects[g].parentJoint in subtree]
-        self._active_contacts: frozenset[str] | None = None
+            for g in self.limb_bodies[limb]:
+                pts = surface_samples(gm.geometryObjects[g].geometry)
+                self._samples[g] = pts
+                self._sample_radius[g] = float(np.max(np.linalg.norm(pts, axis=1)))
+                self._clusters[g] = _clusters(pts, max(
+                    2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
+        self._frames = dict(robot.limb_frames)
+        self._active: frozenset[str] | None = None
         self.checks = 0
 
-    def set_contacts(self, limbs: Iterable[str]) -> None:
-        """Ignore terrain contact for these limbs' end bodies (those in contact)."""
-        limbs = frozenset(limbs)
-        if limbs == self._active_contacts:
+    # ------------------------------------------------------------------ pairs
+    def _activate(self, limbs: frozenset[str]) -> None:
+        """Hand the terrain pairs of these limbs' end bodies to the feature rule."""
+        if limbs == self._active:
             return
         gd = self.geometry_data
-        for k in range(len(self.geometry_model.collisionPairs)):
-            gd.activateCollisionPair(k)
-        for limb in limbs:
+        previous = self._active or frozenset()
+        for limb in previous - limbs:
+            for g in self.limb_bodies[limb]:
+                for t in self.terrain_geoms:
+                    gd.activateCollisionPair(self._pair_index[(g, t)])
+        for limb in limbs - previous:
             for g in self.limb_bodies[limb]:
                 for t in self.terrain_geoms:
                     gd.deactivateCollisionPair(self._pair_index[(g, t)])
-        self._active_contacts = limbs
+        self._active = limbs
 
-    def in_collision(self, q: np.ndarray, contacts: Iterable[str] | None = None) -> bool:
-        """Whether q collides (self or terrain); ``contacts`` as in :meth:`set_contacts`."""
-        if contacts is not None:
-            self.set_contacts(contacts)
+    # ------------------------------------------------------------------ the feature rule
+    def _feature_distance(self, limb: str, hold: Hold, points: np.ndarray) -> np.ndarray:
+        """Distance (m) of points to the limb's feature on ``hold``: the larger of the distance
+        to the feature where q puts it and to where the hold places it."""
+        geometry: ContactGeometry = self.robot.contact_geometry[limb]
+        fid = self._frames[limb]
+        frame = self.robot.model.frames[fid]
+        M = self._data.oMi[frame.parentJoint] * frame.placement
+        local = geometry.local_points
+        actual = local @ M.rotation.T + M.translation
+        if geometry.is_surface:
+            return np.maximum(distance_to_polygon(points, actual),
+                              distance_to_polygon(points, geometry.world_points(hold)))
+        contact = actual[0] - geometry.radius * hold.nu
+        return np.maximum(np.linalg.norm(points - contact, axis=1),
+                          np.linalg.norm(points - hold.r, axis=1))
+
+    def feature_violations(self, features: ActiveFeatures, first_only: bool = False
+                           ) -> list[FeatureViolation]:
+        """Points of the active limbs' end bodies inside the terrain against the rule, at the
+        configuration of the last collision query."""
+        out: list[FeatureViolation] = []
+        if not len(self._box_centre):
+            return out
+        gd, gm = self.geometry_data, self.geometry_model
+        for limb, holds in features.items():
+            for g in self.limb_bodies[limb]:
+                M = gd.oMg[g]
+                gap = (np.linalg.norm(self._box_centre - M.translation, axis=1)
+                       - self._box_radius - self._sample_radius[g])
+                near = np.flatnonzero(gap < 0.0)
+                if not len(near):
+                    continue
+                centres, radii, members = self._clusters[g]
+                world_centres = centres @ M.rotation.T + M.translation
+                samples = self._samples[g]
+                for b in near:
+                    pair = self._pair_index[(g, self.terrain_geoms[b])]
+                    if not pin.computeCollision(gm, gd, pair):
+                        continue  # coal: this geometry does not reach the box at all
+                    reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
+                                      self._box_half[b]) + radii
+                    hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
+                    if not len(hit):
+                        continue
+                    index = np.concatenate([members[k] for k in hit])
+                    pts = samples[index] @ M.rotation.T + M.translation
+                    depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
+                                      self._box_half[b])
+                    inside = depth > SURFACE_TOLERANCE
+                    if not inside.any():
+                        continue
+                    p_in, d_in = pts[inside], depth[inside]
+                    ok = np.zeros(len(p_in), dtype=bool)
+                    for hold in holds:
+                        ok |= self._feature_distance(limb, hold, p_in) <= FEATURE_RADIUS
+                    bad_far = ~ok
+                    bad_deep = ok & (d_in > PENETRATION_TOLERANCE)
+                    if bad_far.any() or bad_deep.any():
+                        worst = float(np.max(d_in[bad_far | bad_deep]))
+                        out.append(FeatureViolation(gm.geometryObjects[g].name,
+                                                    self._box_names[b], worst,
+                                                    not bool(bad_far.any())))
+                        if first_only:
+                            return out
+        return out
+
+    # ------------------------------------------------------------------ queries
+    def in_collision(self, q: np.ndarray, features: ActiveFeatures | None = None) -> bool:
+        """Whether q breaks the rule: a collision outside the active features (``features``:
+        limb → holds, see :data:`ActiveFeatures`; none: no geometry may touch)."""
+        features = features or {}
+        self._activate(frozenset(features))
         self.checks += 1
-        return bool(pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
-                                          self.geometry_data, q, True))
+        if pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
+                                 self.geometry_data, q, True):
+            return True
+        return bool(self.feature_violations(features, first_only=True))
 
-    def colliding_pairs(self, q: np.ndarray, contacts: Iterable[str] | None = None
+    def colliding_pairs(self, q: np.ndarray, features: ActiveFeatures | None = None
                         ) -> list[tuple[str, str]]:
-        """Names of the geometry pairs in collision at q (for messages and tests)."""
-        if contacts is not None:
-            self.set_contacts(contacts)
+        """Names of the geometry pairs breaking the rule at q (for messages and tests)."""
+        features = features or {}
+        self._activate(frozenset(features))
         pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
                               self.geometry_data, q, False)
         out = []
@@ -98,4 +362,10 @@ class CollisionChecker:
             if res.isCollision() and self.geometry_data.activeCollisionPairs[k]:
                 p = gm.collisionPairs[k]
                 out.append((gm.geometryObjects[p.first].name, gm.geometryObjects[p.second].name))
+        out += [(v.geometry, f"terrain_{v.terrain}") for v in self.feature_violations(features)]
         return out
+
+
+def stance_features(terrain: Terrain, contacts: Mapping[str, int]) -> dict[str, list[Hold]]:
+    """The active features of a stance: each contact limb at its hold."""
+    return {limb: [terrain.hold(h)] for limb, h in contacts.items()}

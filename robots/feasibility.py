@@ -12,7 +12,7 @@ import numpy as np
 
 from equilibrium import TestSampleCache
 
-from .collision import CollisionChecker
+from .collision import CollisionChecker, stance_features
 from .exceptions import NoFeasibleConfiguration
 from .kinematics import PROJECTION_TOLERANCE, StanceKinematics, project
 from .scenario import Scenario
@@ -49,15 +49,17 @@ class FeasibilityReport:
 
 
 def check(kin: StanceKinematics, checker: CollisionChecker, cache: TestSampleCache,
-          q: np.ndarray) -> FeasibilityReport:
-    """Evaluate every condition of F_σ at q."""
+          q: np.ndarray, margin: float = 0.0) -> FeasibilityReport:
+    """Evaluate every condition of F_σ at q (the CM at least ``margin`` m inside the region)."""
     robot = kin.robot
     x = robot.to_x(q)
     err = float(np.max(np.abs(kin.residual(x)))) if kin.contacts else 0.0
-    pairs = tuple(checker.colliding_pairs(q, [c.limb for c in kin.contacts]))
+    pairs = tuple(checker.colliding_pairs(q, stance_features(kin.terrain, {
+        c.limb: c.hold for c in kin.contacts})))
     com = robot.com(q)
     return FeasibilityReport(err, robot.within_limits(q), pairs, tuple(com.tolist()),
-                             bool(cache.contains(com[:2])))
+                             bool(cache.contains(com[:2], margin=margin) if margin
+                                  else cache.contains(com[:2])))
 
 
 def region_target(cache: TestSampleCache, near: np.ndarray | None = None,
@@ -91,9 +93,10 @@ def region_target(cache: TestSampleCache, near: np.ndarray | None = None,
     return best + inset * (centre - best)
 
 
-def find_start_configuration(scenario: Scenario, *, seed: int = 0,
-                             attempts: int = 30) -> tuple[np.ndarray, FeasibilityReport]:
-    """A feasible configuration of the scenario's start stance, from its initial guess.
+def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int = 30,
+                             margin: float = 0.0) -> tuple[np.ndarray, FeasibilityReport]:
+    """A feasible configuration of the scenario's start stance, from its initial guess, with
+    its CM at least ``margin`` (m) inside the support region.
 
     Projects the guess onto the stance manifold with the CM pulled to the middle of the
     support region, then retries from perturbed guesses. Raises
@@ -120,7 +123,7 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0,
             if not res.success:
                 break
             q = robot.to_q(res.x)
-            last = check(kin, checker, cache, q)
+            last = check(kin, checker, cache, q, margin)
             if last.feasible:
                 return q, last
             if last.cm_in_region:

@@ -1,8 +1,9 @@
 """Stance kinematics: the closure constraint, its Jacobian, projection and sampling.
 
 A stance holds some limbs on holds. Its *closure constraint* in the planner's coordinates
-x = (p, r, joints) is F(x) = [ee_i(q(x)) − hold_i]_i = 0, one 3-vector per contact. Its Jacobian
-is Pinocchio's frame Jacobian (world-aligned, linear rows) times dv/dx, where for the free
+x = (p, r, joints) is F(x) = 0: per point contact, the limb's point minus its place on the hold
+(3 rows); per surface contact, the end frame's position and rotation errors (6 rows;
+:mod:`robots.contact_model`). Its Jacobian is Pinocchio's frame Jacobian times dv/dx, where for the free
 flyer v_lin = Rᵀ ṗ and ω = J_r(r) ṙ (J_r: right Jacobian of SO(3)'s exponential).
 :func:`project` puts any x on the stance manifold {F = 0} by damped Newton steps, respecting
 joint limits, optionally pulling the CM's horizontal position towards a target (the planner
@@ -20,6 +21,7 @@ import pinocchio as pin
 
 from equilibrium import Stance
 
+from .contact_model import ContactGeometry
 from .exceptions import UnknownLimb
 from .robot import Robot
 from .terrain import Hold, Terrain
@@ -65,6 +67,11 @@ def as_assignments(contacts: Mapping[str, int] | Sequence[tuple[str, int]]
 class StanceKinematics:
     """Closure constraint of a stance and the equilibrium model at its holds.
 
+    Each contact keeps its limb's :class:`robots.ContactGeometry` on its hold
+    (:mod:`robots.physical_rules`, rule 1): a point contact's point at ``hold + radius·normal``
+    (3 equations), a surface contact's end frame at the pose the hold imposes (6 equations:
+    position, and the rotation error log₃(R_targetᵀ R) in rad).
+
     Args:
         robot: the robot.
         terrain: the holds.
@@ -78,28 +85,53 @@ class StanceKinematics:
         self.contacts = as_assignments(contacts)
         self.frames = [robot.limb_frame(c.limb) for c in self.contacts]
         self.holds: list[Hold] = [terrain.hold(c.hold) for c in self.contacts]
-        self.targets = np.array([h.position for h in self.holds]).reshape(-1, 3)
+        self.geometry: list[ContactGeometry] = [robot.contact_geometry[c.limb]
+                                                for c in self.contacts]
+        self.targets = np.array([g.target_position(h) for g, h in
+                                 zip(self.geometry, self.holds, strict=True)]).reshape(-1, 3)
+        self.target_rotations = [g.target_rotation(h) if g.is_surface else None
+                                 for g, h in zip(self.geometry, self.holds, strict=True)]
+        self._offsets = [g.centre if not g.is_surface else None for g in self.geometry]
+        rows = [0]
+        for g in self.geometry:
+            rows.append(rows[-1] + g.residual_size)
+        self._rows = rows
         self._data = robot.model.createData()
 
     @property
     def codimension(self) -> int:
-        """Number of scalar constraints (3 per contact)."""
-        return 3 * len(self.contacts)
+        """Number of scalar constraints (3 per point contact, 6 per surface contact)."""
+        return self._rows[-1]
 
     def equilibrium_stance(self) -> Stance:
-        """The :class:`equilibrium.Stance` of these holds for this robot's mass."""
-        return Stance.make([h.contact() for h in self.holds], self.robot.mass)
+        """The :class:`equilibrium.Stance` of these contacts (every point contact, every corner
+        of every surface contact) for this robot's mass."""
+        contacts = [c for g, h in zip(self.geometry, self.holds, strict=True)
+                    for c in g.contacts(h)]
+        return Stance.make(contacts, self.robot.mass)
 
     # ------------------------------------------------------------------ constraint
+    def _residual_from_data(self, data) -> np.ndarray:
+        out = np.empty(self.codimension)
+        for i, f in enumerate(self.frames):
+            M = data.oMf[f]
+            r0 = self._rows[i]
+            R_t = self.target_rotations[i]
+            if R_t is None:
+                off = self._offsets[i]
+                p = M.translation if not off.any() else M.translation + M.rotation @ off
+                out[r0:r0 + 3] = p - self.targets[i]
+            else:
+                out[r0:r0 + 3] = M.translation - self.targets[i]
+                out[r0 + 3:r0 + 6] = pin.log3(R_t.T @ M.rotation)
+        return out
+
     def residual(self, x: np.ndarray) -> np.ndarray:
-        """F(x): end-effector positions minus hold positions (m), stacked."""
+        """F(x): contact errors (m; rad for a surface's rotation), stacked."""
         q = self.robot.to_q(x)
         model, data = self.robot.model, self._data
         pin.framesForwardKinematics(model, data, q)
-        out = np.empty(self.codimension)
-        for i, f in enumerate(self.frames):
-            out[3 * i:3 * i + 3] = data.oMf[f].translation - self.targets[i]
-        return out
+        return self._residual_from_data(data)
 
     def tangent_map(self, x: np.ndarray) -> np.ndarray:
         """dv/dx (nv × n): Pinocchio velocity per planner-coordinate rate."""
@@ -112,17 +144,40 @@ class StanceKinematics:
         T[6:, 6:] = np.eye(n - 6)
         return T
 
+    def _jacobian_from_data(self, model, data, x: np.ndarray) -> np.ndarray:
+        J = np.empty((self.codimension, model.nv))
+        for i, f in enumerate(self.frames):
+            Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            M = data.oMf[f]
+            r0 = self._rows[i]
+            R_t = self.target_rotations[i]
+            if R_t is None:
+                off = self._offsets[i]
+                if off.any():
+                    J[r0:r0 + 3] = Jf[:3] - pin.skew(M.rotation @ off) @ Jf[3:]
+                else:
+                    J[r0:r0 + 3] = Jf[:3]
+            else:
+                J[r0:r0 + 3] = Jf[:3]
+                E = R_t.T @ M.rotation
+                J[r0 + 3:r0 + 6] = pin.Jlog3(E) @ M.rotation.T @ Jf[3:]
+        return J @ self.tangent_map(x)
+
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """dF/dx (3k × n), analytic."""
+        """dF/dx (codimension × n), analytic."""
         q = self.robot.to_q(x)
         model, data = self.robot.model, self._data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        J = np.empty((self.codimension, model.nv))
-        for i, f in enumerate(self.frames):
-            J[3 * i:3 * i + 3] = pin.getFrameJacobian(model, data, f,
-                                                      pin.LOCAL_WORLD_ALIGNED)[:3]
-        return J @ self.tangent_map(x)
+        return self._jacobian_from_data(model, data, x)
+
+    def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F(x) and dF/dx from one kinematics pass."""
+        q = self.robot.to_q(x)
+        model, data = self.robot.model, self._data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        return self._residual_from_data(data), self._jacobian_from_data(model, data, x)
 
     def com_jacobian(self, x: np.ndarray) -> np.ndarray:
         """d(CM)/dx (3 × n)."""
@@ -177,7 +232,7 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
     x = clamp_joints(robot, np.asarray(x0, dtype=float))
     err = math.inf
     for it in range(max_iterations + 1):
-        e = kin.residual(x)
+        e, J = kin.residual_and_jacobian(x)
         err = float(np.max(np.abs(e))) if e.size else 0.0
         com_done = com_target is None or np.linalg.norm(
             kin.com(x)[:2] - com_target) < COM_TOLERANCE
@@ -185,7 +240,6 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
             return ProjectionResult(True, x, it, err)
         if it == max_iterations:
             break
-        J = kin.jacobian(x)
         JJt = J @ J.T + DAMPING * np.eye(len(e))
         step = -J.T @ np.linalg.solve(JJt, e)
         if com_target is not None or (posture is not None and posture_gain > 0):
