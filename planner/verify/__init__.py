@@ -1,0 +1,24 @@
+"""``stanceplan verify``: check a plan against the physical rules, independently of the planner.
+
+Implements :mod:`robots.physical_rules` with its own code on the exact geometry, sharing with
+the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame` and the plan
+file's reader:
+
+* :mod:`.model` rebuilds the robot from the URDF/SRDF (mass from the URDF's inertias; self
+  pairs from the SRDF minus those in collision at the reference posture, computed here);
+* :mod:`.contacts` — rule 1: point contacts (foot spheres) and surface contacts (soles:
+  tilt, corners on the hold's plane, centred and headed per ``hold_frame``, inside the patch);
+* :mod:`.penetration` — rule 2: surface samples of every collision geometry against the
+  terrain boxes, exact signed distances; only active contact features may touch (self
+  collisions with coal on the exact meshes);
+* :mod:`.equilibrium_check` — rule 3: our own SOCP (Clarabel) at the CM and, for a margin, at
+  the vertices of a polygon about it;
+* :mod:`.verifier` — rules 4–6 (joint limits, continuity, stance sequence) and the loop;
+* :mod:`.report` — :class:`VerifyReport`, a counter and worst value per kind of violation.
+"""
+
+from .penetration import SAMPLE_SPACING
+from .report import KINDS, VerifyReport
+from .verifier import verify_plan
+
+__all__ = ["KINDS", "SAMPLE_SPACING", "VerifyReport", "verify_plan"]

@@ -1,0 +1,107 @@
+"""The robot rebuilt from the plan's URDF and SRDF alone (rule 1's geometry, rule 2's pairs).
+
+Nothing the planner computed is trusted: the mass is the sum of the URDF's inertias, the
+self-collision pairs are URDF × URDF minus the SRDF's disabled pairs minus the pairs already in
+collision at the SRDF's reference posture (computed here; the plan's ``ignored_pairs`` is never
+read). Only the plan's ``extra_frames`` (geometry the URDF lacks) are added.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import PlanFileError
+from ..plan import LimbContact, Plan
+
+
+@dataclass
+class VerifyModel:
+    """Pinocchio model, data and robot-only geometry with its self pairs.
+
+    Attributes:
+        model, data: the kinematic model (free-flyer root) and its data.
+        geometry, geometry_data: robot collision geometry; its collision pairs are the self
+            pairs checked.
+        mass: sum of the URDF's link masses (kg).
+        limbs: limb → parsed contact geometry; frames: limb → frame id.
+        dropped_pairs: self pairs in collision at the reference posture (dropped).
+        reference: name of the SRDF posture used (``None``: the neutral configuration).
+    """
+
+    model: pin.Model
+    data: pin.Data
+    geometry: pin.GeometryModel
+    geometry_data: pin.GeometryData
+    mass: float
+    limbs: dict[str, LimbContact]
+    frames: dict[str, int]
+    dropped_pairs: list[tuple[str, str]] = field(default_factory=list)
+    reference: str | None = None
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Joint lower limits (actuated joints, model order)."""
+        return self.model.lowerPositionLimit[7:]
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Joint upper limits (actuated joints, model order)."""
+        return self.model.upperPositionLimit[7:]
+
+
+def build_model(plan: Plan) -> VerifyModel:
+    """Rebuild the robot of ``plan`` (:class:`PlanFileError` if its files do not load)."""
+    try:
+        model, gmodel, _ = pin.buildModelsFromUrdf(plan.urdf, package_dirs=plan.package_dirs,
+                                                   root_joint=pin.JointModelFreeFlyer())
+    except (RuntimeError, ValueError, OSError) as exn:
+        raise PlanFileError(f"urdf: cannot build {plan.urdf}: {exn}") from None
+    for name, spec in plan.extra_frames.items():
+        parent = str(spec["parent"])
+        if not model.existFrame(parent):
+            raise PlanFileError(f"extra_frames.{name}: no frame {parent!r}")
+        pid = model.getFrameId(parent)
+        pf = model.frames[pid]
+        offset = pin.SE3(np.eye(3), np.asarray(spec["offset"], dtype=float))
+        model.addFrame(pin.Frame(name, pf.parentJoint, pid, pf.placement * offset,
+                                 pin.FrameType.OP_FRAME))
+    if model.nq != model.nv + 1:
+        raise PlanFileError("urdf: only revolute and prismatic joints are supported")
+    data = model.createData()
+    limbs = {limb: plan.contact_geometry(limb) for limb in plan.limbs}
+    frames = {}
+    for limb, contact in limbs.items():
+        if not model.existFrame(contact.frame):
+            raise PlanFileError(f"limbs.{limb}: no frame {contact.frame!r} in the model")
+        frames[limb] = model.getFrameId(contact.frame)
+    q_ref = pin.neutral(model)
+    reference = None
+    gmodel.addAllCollisionPairs()
+    if plan.srdf:
+        try:
+            pin.loadReferenceConfigurations(model, plan.srdf)
+            pin.removeCollisionPairs(model, gmodel, plan.srdf)
+        except (RuntimeError, ValueError, OSError) as exn:
+            raise PlanFileError(f"srdf: cannot read {plan.srdf}: {exn}") from None
+        keys = [entry.key() for entry in model.referenceConfigurations]
+        if plan.reference is not None and plan.reference not in keys:
+            raise PlanFileError(f"reference: no posture {plan.reference!r} in the SRDF; "
+                                f"it has {keys}")
+        reference = plan.reference or (keys[0] if keys else None)
+        if reference is not None:
+            q_ref = model.referenceConfigurations[reference].copy()
+    gdata = pin.GeometryData(gmodel)
+    pin.computeCollisions(model, data, gmodel, gdata, q_ref, False)
+    dropped = []
+    for k in reversed(range(len(gmodel.collisionPairs))):
+        if gdata.collisionResults[k].isCollision():
+            pair = gmodel.collisionPairs[k]
+            dropped.append((gmodel.geometryObjects[pair.first].name,
+                            gmodel.geometryObjects[pair.second].name))
+            gmodel.removeCollisionPair(pair)
+    mass = float(sum(inertia.mass for inertia in model.inertias))
+    return VerifyModel(model, data, gmodel, pin.GeometryData(gmodel), mass, limbs, frames,
+                       sorted(dropped), reference)

@@ -1,0 +1,257 @@
+""":func:`verify_plan`: every rule of :mod:`robots.physical_rules`, on every configuration."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from robots.physical_rules import (
+    CONTACT_TOLERANCE,
+    FEATURE_RADIUS,
+    LIMIT_TOLERANCE,
+    MAX_CONFIGURATION_STEP,
+    PENETRATION_TOLERANCE,
+    SOLE_TILT_TOLERANCE,
+    SURFACE_TOLERANCE,
+)
+
+from ..plan import Plan, configuration_distance
+from .contacts import HoldGeometry, contact_errors, feature
+from .equilibrium_check import (
+    ContactPoints,
+    Equilibrium,
+    EquilibriumProblem,
+    certificate_points,
+    polygon_sides,
+)
+from .model import VerifyModel, build_model
+from .penetration import (
+    SAMPLE_SPACING,
+    TerrainBoxes,
+    UnsupportedGeometry,
+    distance_to_polygon,
+    surface_samples,
+)
+from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
+
+GRAVITY_DIRECTION_TOLERANCE: float = 1e-9
+"""Largest horizontal part (relative, dimensionless) of the plan's gravity vector."""
+
+STEP_SLACK: float = 1e-9
+"""Relative slack (dimensionless) on :data:`MAX_CONFIGURATION_STEP` for rounding."""
+
+
+def _stance_set(contacts: list[dict]) -> frozenset[tuple[str, int]]:
+    return frozenset((str(c["limb"]), int(c["hold"])) for c in contacts)
+
+
+def _fmt(stance: frozenset[tuple[str, int]]) -> str:
+    return "{" + ", ".join(f"{limb}: {hold}" for limb, hold in sorted(stance)) + "}"
+
+
+def _check_plan_level(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None:
+    """Mass, gravity, empty steps, stance sequence, start."""
+    rel = abs(plan.mass - vm.mass) / vm.mass if vm.mass > 0 else math.inf
+    if rel > MASS_RELATIVE_TOLERANCE:
+        report.violation("mass", rel, f"plan mass {plan.mass:g} kg, URDF mass {vm.mass:g} kg")
+    else:
+        report.measure("mass", rel)
+    g = np.asarray(plan.gravity, dtype=float)
+    if g.shape != (3,) or not np.linalg.norm(g) > 0 or g[2] >= 0 \
+            or np.linalg.norm(g[:2]) > GRAVITY_DIRECTION_TOLERANCE * np.linalg.norm(g):
+        report.violation("model", 1.0, f"gravity {plan.gravity} does not point along -z")
+    if not plan.steps:
+        report.violation("empty steps", 1.0, "the plan has no steps")
+        return
+    sets = [_stance_set(plan.stances[s.stance]) for s in plan.steps]
+    for i in range(1, len(sets)):
+        diff = sets[i] ^ sets[i - 1]
+        if len(diff) != 1 or len({limb for limb, _ in diff}) != 1:
+            what = "the same stance again" if not diff else f"{len(diff)} contacts differ"
+            report.violation("stance sequence", float(len(diff)),
+                             f"step {i}: stance {_fmt(sets[i])} after {_fmt(sets[i - 1])}: "
+                             f"{what} (one contact must be added or removed)")
+    if plan.start is None:
+        report.notes.append("start stance: not recorded in the plan; check skipped")
+    elif _stance_set(plan.start) != sets[0]:
+        report.violation("stance sequence", float(len(_stance_set(plan.start) ^ sets[0])),
+                         f"step 0: stance {_fmt(sets[0])} is not the start "
+                         f"{_fmt(_stance_set(plan.start))}")
+
+
+def verify_plan(plan: Plan) -> VerifyReport:
+    """Check ``plan`` against every physical rule (see :mod:`planner.verify`)."""
+    vm = build_model(plan)
+    report = VerifyReport()
+    _check_plan_level(plan, vm, report)
+    if vm.dropped_pairs:
+        report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "
+                            f"posture {vm.reference!r} dropped")
+    if plan.margin > 0:
+        report.notes.append(f"margin {plan.margin:g} m certified at radius "
+                            f"{plan.margin:g} x (1 - tolerance) by the CM and a "
+                            f"{polygon_sides()}-gon")
+    model, gmodel = vm.model, vm.geometry
+    holds = [HoldGeometry.from_plan(h) for h in plan.holds]
+    terrain = TerrainBoxes.from_plan(plan.boxes)
+    samples = []
+    for obj in gmodel.geometryObjects:
+        try:
+            samples.append(surface_samples(obj.geometry, SAMPLE_SPACING))
+        except UnsupportedGeometry as exn:
+            samples.append(np.zeros((0, 3)))
+            report.violation("model", 1.0, f"geometry {obj.name} ({exn}) cannot be sampled: "
+                                           "terrain collisions not checked for it")
+    weight = vm.mass * float(np.linalg.norm(plan.gravity))
+    certificate_ring = len(certificate_points(np.zeros(2), plan.margin)) - 1
+    previous_end = None
+    for step_i, step in enumerate(plan.steps):
+        contacts = plan.stances[step.stance]
+        here = _stance_set(contacts)
+        features = [(limb, hold) for limb, hold in here]
+        if step_i + 1 < len(plan.steps):  # touch-down at the end of this step
+            features += sorted(_stance_set(plan.stances[plan.steps[step_i + 1].stance]) - here)
+        if step_i > 0:  # lift-off at the start of this step
+            features += sorted(_stance_set(plan.stances[plan.steps[step_i - 1].stance]) - here)
+        shapes = [feature(vm.limbs[limb], holds[hold]) for limb, hold in features]
+        if previous_end is not None:
+            mismatch = configuration_distance(previous_end, step.path[0])
+            if mismatch > CONTACT_TOLERANCE:
+                report.violation("continuity", mismatch,
+                                 f"step {step_i}: starts {mismatch:.3g} from where step "
+                                 f"{step_i - 1} ended (tolerance {CONTACT_TOLERANCE:g})")
+        prev = None
+        for i, q in enumerate(step.path):
+            report.configurations += 1
+            where = f"step {step_i} configuration {i}"
+            if len(q) != model.nq:
+                report.violation("model", 1.0, f"{where}: {len(q)} coordinates, the model has "
+                                               f"{model.nq}")
+                continue
+            q = q.copy()
+            q[3:7] /= np.linalg.norm(q[3:7])
+            if prev is not None:
+                d = configuration_distance(prev, q)
+                if d > MAX_CONFIGURATION_STEP * (1 + STEP_SLACK):
+                    report.violation("continuity", d, f"{where}: {d:.3g} from the previous "
+                                     f"configuration (at most {MAX_CONFIGURATION_STEP:g})")
+                else:
+                    report.measure("continuity", d)
+            prev = q
+            _check_configuration(plan, vm, report, holds, terrain, samples, shapes, contacts,
+                                 q, where, weight, certificate_ring)
+        previous_end = step.path[-1]
+    return report
+
+
+def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
+                         holds: list[HoldGeometry], terrain: TerrainBoxes,
+                         samples: list[np.ndarray], shapes: list[np.ndarray],
+                         contacts: list[dict], q: np.ndarray, where: str, weight: float,
+                         certificate_ring: int) -> None:
+    model, data, gmodel, gdata = vm.model, vm.data, vm.geometry, vm.geometry_data
+    pin.framesForwardKinematics(model, data, q)
+    # joint limits (rule 4)
+    viol = float(max(0.0, np.max(vm.lower - q[7:], initial=0.0),
+                     np.max(q[7:] - vm.upper, initial=0.0)))
+    if viol > LIMIT_TOLERANCE:
+        report.violation("joint limit", viol, f"{where}: joint limit violated by {viol:.3g}")
+    else:
+        report.measure("joint limit", viol)
+    # contacts (rule 1)
+    points, normals, friction, hold_of = [], [], [], []
+    for c in contacts:
+        limb, h = c["limb"], int(c["hold"])
+        oMf = data.oMf[vm.frames[limb]]
+        err = contact_errors(vm.limbs[limb], holds[h], oMf.rotation, oMf.translation)
+        if err.position > CONTACT_TOLERANCE:
+            report.violation("contact", err.position,
+                             f"{where}: {limb} {err.position:.3g} m off hold {h}")
+        else:
+            report.measure("contact", err.position)
+        tilt = math.degrees(err.tilt)
+        if err.tilt > SOLE_TILT_TOLERANCE:
+            report.violation("sole tilt", tilt, f"{where}: {limb} tilted {tilt:.3g} deg from "
+                                                f"hold {h}'s normal")
+        else:
+            report.measure("sole tilt", tilt)
+        if err.patch > CONTACT_TOLERANCE:
+            report.violation("patch", err.patch,
+                             f"{where}: {limb} {err.patch:.3g} m outside hold {h}'s patch")
+        else:
+            report.measure("patch", err.patch)
+        pts = holds[h].position[None, :] if vm.limbs[limb].kind == "point" else err.points
+        points.append(pts)
+        normals += [holds[h].normal] * len(pts)
+        friction += [holds[h].friction] * len(pts)
+        hold_of += [h] * len(pts)
+    # terrain (rule 2)
+    pin.updateGeometryPlacements(model, data, gmodel, gdata)
+    if len(terrain.centers):
+        world = np.vstack([s @ gdata.oMg[k].rotation.T + gdata.oMg[k].translation
+                           for k, s in enumerate(samples)])
+        depth = terrain.depth(world)
+        deep = depth > SURFACE_TOLERANCE
+        if np.any(deep):
+            pts, dd = world[deep], depth[deep]
+            near = np.full(len(pts), np.inf)
+            for shape in shapes:
+                dist = (np.linalg.norm(pts - shape[0], axis=1) if len(shape) == 1
+                        else distance_to_polygon(pts, shape))
+                near = np.minimum(near, dist)
+            inside = near <= FEATURE_RADIUS
+            if np.any(inside):
+                worst_in = float(np.max(dd[inside]))
+                report.worst_depth_inside_features = max(report.worst_depth_inside_features,
+                                                         worst_in)
+                if worst_in > PENETRATION_TOLERANCE:
+                    report.violation("terrain penetration", worst_in,
+                                     f"{where}: a contact feature {worst_in * 1e3:.3g} mm deep "
+                                     f"in the terrain (at most {PENETRATION_TOLERANCE * 1e3:g})")
+            if np.any(~inside):
+                worst_out = float(np.max(dd[~inside]))
+                report.worst_depth_outside_features = max(report.worst_depth_outside_features,
+                                                          worst_out)
+                at = np.round(pts[~inside][np.argmax(dd[~inside])], 3).tolist()
+                report.violation("terrain penetration", worst_out,
+                                 f"{where}: robot {worst_out * 1e3:.3g} mm inside the terrain "
+                                 f"at {at}, away from any contact feature")
+    # self collisions (rule 2): coal on the exact geometry
+    if len(gmodel.collisionPairs) and pin.computeCollisions(gmodel, gdata, False):
+        names = [f"{gmodel.geometryObjects[p.first].name}-{gmodel.geometryObjects[p.second].name}"
+                 for p, r in zip(gmodel.collisionPairs, gdata.collisionResults, strict=True)
+                 if r.isCollision()]
+        report.violation("self collision", float(len(names)),
+                         f"{where}: self collision {', '.join(names[:3])}")
+    # equilibrium with margin (rule 3)
+    com = pin.centerOfMass(model, data, q)[:2]
+    if not points:
+        report.violation("equilibrium", 1.0, f"{where}: no contacts")
+        return
+    limits = {int(c["hold"]): holds[int(c["hold"])].max_normal_force for c in contacts}
+    problem = EquilibriumProblem.build(ContactPoints(np.vstack(points), np.array(normals),
+                                                     np.array(friction), np.array(hold_of),
+                                                     limits), weight)
+    queries = certificate_points(com, plan.margin)
+    answer, status = problem.solve(queries[0])
+    if answer is Equilibrium.SOLVER_FAILED:
+        report.violation("solver failure", 1.0, f"{where}: solver failed at the CM ({status})")
+        return
+    if answer is Equilibrium.INFEASIBLE:
+        report.violation("equilibrium", 1.0, f"{where}: CM {np.round(com, 4).tolist()} not in "
+                                             "static equilibrium")
+        return
+    outside, failed = 0, 0
+    for p in queries[1:]:
+        answer, status = problem.solve(p)
+        outside += answer is Equilibrium.INFEASIBLE
+        failed += answer is Equilibrium.SOLVER_FAILED
+    if failed:
+        report.violation("solver failure", float(failed),
+                         f"{where}: solver failed on {failed} margin points ({status})")
+    if outside:
+        report.violation("margin", float(outside),
+                         f"{where}: {outside} of {certificate_ring} points at the margin "
+                         f"{plan.margin:g} m around the CM are outside the support region")
