@@ -51,6 +51,10 @@ class RobotSpec:
         return self.data_folder() / self.srdf if self.srdf else None
 
 
+_TALOS_FINGERTIPS = ((0.0475, 0.0466, -0.1516), (-0.0165, 0.0466, -0.1516),
+                     (-0.0155, -0.0466, -0.1516))
+"""TALOS's fingertips in its gripper frame (m), counter-clockwise about +z."""
+
 CATALOG: dict[str, RobotSpec] = {
     spec.name: spec
     for spec in (
@@ -75,18 +79,15 @@ CATALOG: dict[str, RobotSpec] = {
                   "standing", description="ODRI Solo-12 quadruped (2.5 kg)"),
         RobotSpec("talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf",
                   # Flat soles: the footprint of the ankle link's collision mesh (its vertices
-                  # within 1 mm of the sole plane), in the sole frame. Hands touch with a
-                  # fingertip.
+                  # within 1 mm of the sole plane), in the sole frame. Hands press with the three
+                  # fingertips of the closed gripper (the lowest vertex of each fingertip's
+                  # mesh, 15 cm beyond the gripper's base): a surface contact, since with a
+                  # single fingertip as a point contact the two others, 6–9 cm away, would
+                  # touch the wall too.
                   {"left_foot": rectangle("left_sole_link", (-0.103, 0.092), (-0.055, 0.062)),
                    "right_foot": rectangle("right_sole_link", (-0.103, 0.092), (-0.062, 0.055)),
-                   "left_hand": "left_hand_contact", "right_hand": "right_hand_contact"},
-                  "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)",
-                  # The hands touch with the tip of their first finger (the lowest vertex of its
-                  # collision mesh), 15 cm beyond the gripper's base.
-                  extra_frames={
-                      "left_hand_contact": ("gripper_left_base_link", (0.0475, 0.0466, -0.1516)),
-                      "right_hand_contact": ("gripper_right_base_link",
-                                             (0.0475, 0.0466, -0.1516)),
-                  }),
+                   "left_hand": ContactGeometry("gripper_left_base_link", _TALOS_FINGERTIPS),
+                   "right_hand": ContactGeometry("gripper_right_base_link", _TALOS_FINGERTIPS)},
+                  "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)"),
     )
 }

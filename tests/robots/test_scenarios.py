@@ -37,16 +37,20 @@ def test_collisions_are_found_and_standing_contacts_ignored():
     terrain = flat_ground(0)
     checker = CollisionChecker(robot, terrain)
     q = robot.q_ref.copy()
-    q[2] -= min(p[2] for p in robot.limb_positions(q).values())
-    feet = list(robot.limbs)
-    assert not checker.in_collision(q, feet)  # feet on the ground: ignored
-    assert checker.in_collision(q, [])  # the same feet count when not in contact
+    radius = robot.contact_geometry["fl"].radius
+    q[2] -= min(p[2] for p in robot.limb_positions(q).values()) - radius
+    H = np.array([h.position for h in terrain.holds])
+    holds = {limb: [terrain.holds[int(np.argmin(np.linalg.norm(H - p + [0, 0, radius],
+                                                                axis=1)))]]
+             for limb, p in robot.limb_positions(q).items()}
+    # Feet resting on the ground at (or within the feature radius of) their holds: allowed.
+    assert not checker.in_collision(q, holds)
     sunk = q.copy()
     sunk[2] -= 0.25  # chassis through the ground
-    assert checker.in_collision(sunk, feet)
+    assert checker.in_collision(sunk, holds)
     boxed = CollisionChecker(robot, Terrain(terrain.holds, terrain.boxes + (
         Box(tuple(q[:3]), (0.05, 0.05, 0.05), name="post"),)))
-    assert ("base_link_0", "terrain_post") in boxed.colliding_pairs(q, feet)
+    assert ("base_link_0", "terrain_post") in boxed.colliding_pairs(q, holds)
 
 
 def test_self_collision_is_found():
@@ -54,13 +58,13 @@ def test_self_collision_is_found():
     checker = CollisionChecker(robot, Terrain(flat_ground(0).holds, ()))
     q = robot.q_ref.copy()
     idx = {robot.model.names[j]: robot.model.joints[j].idx_q for j in range(2, robot.model.njoints)}
-    assert not checker.colliding_pairs(q, list(robot.limbs))
+    assert not checker.colliding_pairs(q)
     # Two neighbouring legs stretched out horizontally and yawed towards each other: their
     # tibias cross about 0.41 m from the hips (the legs are 0.43 m long).
     for name, value in (("fl_hip_yaw", 1.0), ("hl_hip_yaw", -1.0), ("fl_hip_pitch", 0.0),
                         ("hl_hip_pitch", 0.0), ("fl_knee", 0.0), ("hl_knee", 0.0)):
         q[idx[name]] = value
-    pairs = {frozenset(p) for p in checker.colliding_pairs(q, list(robot.limbs))}
+    pairs = {frozenset(p) for p in checker.colliding_pairs(q)}
     assert frozenset(("fl_tibia_0", "hl_tibia_0")) in pairs
 
 

@@ -1,0 +1,160 @@
+"""The contact model and the one collision rule (robots.physical_rules, rules 1 and 2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from equilibrium import convex_hull, polygon_area, project as project_region
+from robots import (
+    CollisionChecker,
+    Hold,
+    StanceKinematics,
+    Terrain,
+    climbing_wall,
+    flat_ground,
+    load,
+    project,
+)
+from robots.collision import stance_features
+from robots.contact_model import ContactGeometry
+from robots.exceptions import ModelDataError
+from robots.physical_rules import hold_frame
+
+
+def nearest(terrain, points):
+    H = np.array([h.position for h in terrain.holds])
+    return {limb: int(np.argmin(np.linalg.norm(H[:, :2] - p[:2], axis=1)))
+            for limb, p in points.items()}
+
+
+def standing(name, terrain, limbs=None):
+    """A configuration of ``name`` standing on level ground: ``terrain``'s box, with holds added
+    right under its feet (reference posture)."""
+    robot = load(name)
+    q = robot.q_ref.copy()
+    limbs = limbs or [limb for limb in robot.limbs if "hand" not in limb]
+    q[2] -= min(robot.limb_positions(q)[limb][2] for limb in limbs)
+    start = len(terrain.holds)
+    extra = tuple(Hold((float(p[0]), float(p[1]), 0.0), (0.0, 0.0, 1.0), 0.7, name=f"under_{limb}")
+                  for limb, p in robot.limb_positions(q).items() if limb in limbs)
+    terrain = Terrain(terrain.holds + extra, terrain.boxes)
+    contacts = {limb: start + i for i, limb in enumerate(limbs)}
+    kin = StanceKinematics(robot, terrain, contacts)
+    res = project(kin, robot.to_x(q), max_iterations=200)
+    assert res.success
+    return robot, kin, contacts, robot.to_q(res.x), terrain
+
+
+def test_a_point_contact_puts_its_foot_sphere_on_the_hold():
+    robot, kin, contacts, q, terrain = standing("climber", flat_ground(0, spacing=0.1))
+    radius = robot.contact_geometry["fl"].radius
+    assert radius == pytest.approx(0.02)  # from the collision sphere of fl_foot
+    for limb, p in robot.limb_positions(q).items():
+        assert p[2] == pytest.approx(radius, abs=1e-6)  # centre one radius above the ground
+
+
+def test_a_sole_lies_flat_on_its_hold_with_the_holds_heading():
+    terrain = flat_ground(0, spacing=0.1)
+    robot, kin, contacts, q, terrain = standing("talos", terrain)
+    robot.limb_positions(q)
+    for limb in ("left_foot", "right_foot"):
+        M = robot.data.oMf[robot.limb_frame(limb)]
+        R = hold_frame(terrain.hold(contacts[limb]).normal)
+        assert np.allclose(M.rotation, R, atol=1e-6)
+        corners = robot.contact_geometry[limb].local_points @ M.rotation.T + M.translation
+        assert np.allclose(corners[:, 2], 0.0, atol=1e-6)
+
+
+def test_two_flat_soles_on_level_ground_have_the_hull_of_their_eight_corners():
+    terrain = flat_ground(0, spacing=0.1)
+    robot, kin, contacts, q, terrain = standing("talos", terrain)
+    stance = kin.equilibrium_stance()
+    assert len(stance.contacts) == 8
+    region = project_region(stance, eps=1e-8)
+    corners = np.array([c.position[:2] for c in stance.contacts])
+    hull = convex_hull(corners)
+    # Side by side and aligned, the soles' outer corners make a rectangle.
+    assert polygon_area(hull) == pytest.approx(float(np.ptp(corners[:, 0]) * np.ptp(corners[:, 1])))
+    assert polygon_area(region.inner) == pytest.approx(polygon_area(hull), rel=1e-4)
+
+
+def test_surface_contacts_need_three_coplanar_convex_corners():
+    with pytest.raises(ModelDataError):
+        ContactGeometry("f", ((0, 0, 0), (1, 0, 0)))
+    with pytest.raises(ModelDataError):
+        ContactGeometry("f", ((0, 0, 0), (1, 0, 0), (0, 1, 0.01)))
+    with pytest.raises(ModelDataError):
+        ContactGeometry("f", ((0, 0, 0), (0, 1, 0), (1, 0, 0)))  # clockwise
+    with pytest.raises(ModelDataError):
+        ContactGeometry("f", radius=-1.0)
+
+
+def test_standing_on_the_contact_features_only_is_accepted():
+    for name in ("climber", "solo12", "hyq", "talos"):
+        terrain = flat_ground(0, spacing=0.06)
+        robot, kin, contacts, q, terrain = standing(name, terrain)
+        checker = CollisionChecker(robot, terrain)
+        assert not checker.in_collision(q, stance_features(terrain, contacts)), name
+
+
+def test_a_swing_foot_two_centimetres_under_the_ground_is_rejected():
+    terrain = flat_ground(0, spacing=0.06)
+    robot, kin, contacts, q, terrain = standing("solo12", terrain)
+    # The fl foot on a hold 2 cm below the ground, 4 cm from a real hold.
+    sunk = terrain.hold(contacts["fl"])
+    fake = Terrain(terrain.holds + (Hold((sunk.position[0] + 0.04, sunk.position[1], -0.02),
+                                         (0, 0, 1), 0.7),), terrain.boxes)
+    moved = dict(contacts, fl=len(terrain.holds))
+    res = project(StanceKinematics(robot, fake, moved), robot.to_x(q), max_iterations=200)
+    assert res.success
+    q2 = robot.to_q(res.x)
+    checker = CollisionChecker(robot, terrain)
+    rest = {k: v for k, v in contacts.items() if k != "fl"}
+    features = stance_features(terrain, rest)
+    assert checker.in_collision(q2, features)
+    # ... even while it is touching down at the nearby hold.
+    features["fl"] = [sunk]
+    assert checker.in_collision(q2, features)
+
+
+def test_a_sole_tilted_by_five_degrees_is_rejected():
+    terrain = flat_ground(0, spacing=0.06)
+    robot, kin, contacts, q, terrain = standing("talos", terrain)
+    hold = terrain.hold(contacts["left_foot"])
+    a = math.radians(5.0)
+    tilted = Hold(hold.position, (math.sin(a), 0.0, math.cos(a)), hold.friction)
+    fake = Terrain(terrain.holds + (tilted,), terrain.boxes)
+    res = project(StanceKinematics(robot, fake, dict(contacts, left_foot=len(terrain.holds))),
+                  robot.to_x(q), max_iterations=200)
+    assert res.success
+    checker = CollisionChecker(robot, terrain)
+    assert checker.in_collision(robot.to_q(res.x), stance_features(terrain, contacts))
+
+
+def test_shins_through_a_wall_are_rejected():
+    terrain = climbing_wall(11, steepness_deg=90.0)
+    names = {h.name: i for i, h in enumerate(terrain.holds)}
+    contacts = {"fl": names["h3_3"], "fr": names["h3_1"], "hl": names["h1_3"],
+                "hr": names["h1_1"]}
+    robot = load("climber")
+    kin = StanceKinematics(robot, terrain, contacts)
+    checker = CollisionChecker(robot, terrain)
+    x = robot.to_x(robot.q_ref)
+    x[:3] = (-0.25, -0.1, 0.72)  # behind the wall: every leg reaches through it
+    x[3:6] = (0.0, -1.396, 0.0)
+    res = project(kin, x, max_iterations=300)
+    assert res.success
+    assert res.x[0] < -0.1
+    assert checker.in_collision(robot.to_q(res.x), stance_features(terrain, contacts))
+
+
+def test_the_chassis_through_the_ground_is_a_collision_whatever_stands():
+    terrain = flat_ground(0, spacing=0.06)
+    robot, kin, contacts, q, terrain = standing("climber", terrain)
+    checker = CollisionChecker(robot, terrain)
+    sunk = q.copy()
+    sunk[2] -= 0.25
+    assert checker.in_collision(sunk, stance_features(terrain, contacts))
