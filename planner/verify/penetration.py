@@ -145,15 +145,68 @@ class TerrainBoxes:
                       for b in boxes]).reshape(-1, 3, 3)
         return cls(c, R, h)
 
-    def depth(self, points: np.ndarray) -> np.ndarray:
-        """Largest depth (m) of each point inside any box (≤ 0 outside: minus the distance)."""
+    def depth(self, points: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
+        """Largest depth (m) of each point inside any box (≤ 0 outside: minus the distance),
+        over the boxes selected by the boolean mask ``which`` (default all)."""
         out = np.full(len(points), -np.inf)
-        for c, R, h in zip(self.centers, self.rotations, self.halves, strict=True):
+        for k, (c, R, h) in enumerate(zip(self.centers, self.rotations, self.halves,
+                                          strict=True)):
+            if which is not None and not which[k]:
+                continue
             local = np.abs((points - c) @ R) - h
-            outside = np.linalg.norm(np.maximum(local, 0.0), axis=1)
-            inside = np.minimum(np.max(local, axis=1), 0.0)
+            outside = np.sqrt(np.einsum("ij,ij->i", *(2 * [np.maximum(local, 0.0)])))
+            inside = np.minimum(local.max(axis=1), 0.0)
             out = np.maximum(out, -(outside + inside))
         return out
+
+    def signed_distance(self, point: np.ndarray) -> np.ndarray:
+        """Signed distance (m) of one point to each box (negative inside)."""
+        local = np.abs(np.einsum("kji,kj->ki", self.rotations, point - self.centers)) - self.halves
+        return (np.linalg.norm(np.maximum(local, 0.0), axis=1)
+                + np.minimum(local.max(axis=1), 0.0))
+
+
+@dataclass(frozen=True)
+class SampledGeometry:
+    """Surface samples of one geometry (n × 3, its frame, m) and their bounding sphere."""
+
+    points: np.ndarray
+    centre: np.ndarray
+    radius: float
+
+    @classmethod
+    def of(cls, points: np.ndarray) -> SampledGeometry:
+        """Wrap samples with their bounding sphere (about their mean)."""
+        if len(points) == 0:
+            return cls(points, np.zeros(3), 0.0)
+        centre = points.mean(axis=0)
+        return cls(points, centre, float(np.max(np.linalg.norm(points - centre, axis=1))))
+
+
+def deep_samples(geometries: list[SampledGeometry], placements: list[pin.SE3],
+                 terrain: TerrainBoxes, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """World samples deeper than ``threshold`` (m) in the terrain, and their depths. A
+    geometry whose bounding sphere is outside a box (exactly: the box's signed distance to the
+    sphere's centre exceeds its radius) is not tested against that box."""
+    found_p, found_d = [], []
+    if len(terrain.centers) == 0:
+        return np.zeros((0, 3)), np.zeros(0)
+    for g, M in zip(geometries, placements, strict=True):
+        if len(g.points) == 0:
+            continue
+        R, t = M.rotation, M.translation
+        near = terrain.signed_distance(R @ g.centre + t) <= g.radius + threshold
+        if not np.any(near):
+            continue
+        world = g.points @ R.T + t
+        depth = terrain.depth(world, near)
+        deep = depth > threshold
+        if np.any(deep):
+            found_p.append(world[deep])
+            found_d.append(depth[deep])
+    if not found_p:
+        return np.zeros((0, 3)), np.zeros(0)
+    return np.vstack(found_p), np.concatenate(found_d)
 
 
 def distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

@@ -29,8 +29,10 @@ from .equilibrium_check import (
 from .model import VerifyModel, build_model
 from .penetration import (
     SAMPLE_SPACING,
+    SampledGeometry,
     TerrainBoxes,
     UnsupportedGeometry,
+    deep_samples,
     distance_to_polygon,
     surface_samples,
 )
@@ -99,9 +101,9 @@ def verify_plan(plan: Plan) -> VerifyReport:
     samples = []
     for obj in gmodel.geometryObjects:
         try:
-            samples.append(surface_samples(obj.geometry, SAMPLE_SPACING))
+            samples.append(SampledGeometry.of(surface_samples(obj.geometry, SAMPLE_SPACING)))
         except UnsupportedGeometry as exn:
-            samples.append(np.zeros((0, 3)))
+            samples.append(SampledGeometry.of(np.zeros((0, 3))))
             report.violation("model", 1.0, f"geometry {obj.name} ({exn}) cannot be sampled: "
                                            "terrain collisions not checked for it")
     weight = vm.mass * float(np.linalg.norm(plan.gravity))
@@ -148,7 +150,7 @@ def verify_plan(plan: Plan) -> VerifyReport:
 
 def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
                          holds: list[HoldGeometry], terrain: TerrainBoxes,
-                         samples: list[np.ndarray], shapes: list[np.ndarray],
+                         samples: list[SampledGeometry], shapes: list[np.ndarray],
                          contacts: list[dict], q: np.ndarray, where: str, weight: float,
                          certificate_ring: int) -> None:
     model, data, gmodel, gdata = vm.model, vm.data, vm.geometry, vm.geometry_data
@@ -189,35 +191,30 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         hold_of += [h] * len(pts)
     # terrain (rule 2)
     pin.updateGeometryPlacements(model, data, gmodel, gdata)
-    if len(terrain.centers):
-        world = np.vstack([s @ gdata.oMg[k].rotation.T + gdata.oMg[k].translation
-                           for k, s in enumerate(samples)])
-        depth = terrain.depth(world)
-        deep = depth > SURFACE_TOLERANCE
-        if np.any(deep):
-            pts, dd = world[deep], depth[deep]
-            near = np.full(len(pts), np.inf)
-            for shape in shapes:
-                dist = (np.linalg.norm(pts - shape[0], axis=1) if len(shape) == 1
-                        else distance_to_polygon(pts, shape))
-                near = np.minimum(near, dist)
-            inside = near <= FEATURE_RADIUS
-            if np.any(inside):
-                worst_in = float(np.max(dd[inside]))
-                report.worst_depth_inside_features = max(report.worst_depth_inside_features,
-                                                         worst_in)
-                if worst_in > PENETRATION_TOLERANCE:
-                    report.violation("terrain penetration", worst_in,
-                                     f"{where}: a contact feature {worst_in * 1e3:.3g} mm deep "
-                                     f"in the terrain (at most {PENETRATION_TOLERANCE * 1e3:g})")
-            if np.any(~inside):
-                worst_out = float(np.max(dd[~inside]))
-                report.worst_depth_outside_features = max(report.worst_depth_outside_features,
-                                                          worst_out)
-                at = np.round(pts[~inside][np.argmax(dd[~inside])], 3).tolist()
-                report.violation("terrain penetration", worst_out,
-                                 f"{where}: robot {worst_out * 1e3:.3g} mm inside the terrain "
-                                 f"at {at}, away from any contact feature")
+    pts, dd = deep_samples(samples, list(gdata.oMg), terrain, SURFACE_TOLERANCE)
+    if len(pts):
+        near = np.full(len(pts), np.inf)
+        for shape in shapes:
+            dist = (np.linalg.norm(pts - shape[0], axis=1) if len(shape) == 1
+                    else distance_to_polygon(pts, shape))
+            near = np.minimum(near, dist)
+        inside = near <= FEATURE_RADIUS
+        if np.any(inside):
+            worst_in = float(np.max(dd[inside]))
+            report.worst_depth_inside_features = max(report.worst_depth_inside_features,
+                                                     worst_in)
+            if worst_in > PENETRATION_TOLERANCE:
+                report.violation("terrain penetration", worst_in,
+                                 f"{where}: a contact feature {worst_in * 1e3:.3g} mm deep "
+                                 f"in the terrain (at most {PENETRATION_TOLERANCE * 1e3:g})")
+        if np.any(~inside):
+            worst_out = float(np.max(dd[~inside]))
+            report.worst_depth_outside_features = max(report.worst_depth_outside_features,
+                                                      worst_out)
+            at = np.round(pts[~inside][np.argmax(dd[~inside])], 3).tolist()
+            report.violation("terrain penetration", worst_out,
+                             f"{where}: robot {worst_out * 1e3:.3g} mm inside the terrain "
+                             f"at {at}, away from any contact feature")
     # self collisions (rule 2): coal on the exact geometry
     if len(gmodel.collisionPairs) and pin.computeCollisions(gmodel, gdata, False):
         names = [f"{gmodel.geometryObjects[p.first].name}-{gmodel.geometryObjects[p.second].name}"
