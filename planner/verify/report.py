@@ -44,6 +44,10 @@ KINDS: dict[str, str] = {
 }
 """Kinds of violation → unit of their worst value and the tolerance, for :meth:`lines`."""
 
+MEASURED: frozenset[str] = frozenset({"contact", "sole tilt", "patch", "joint limit",
+                                      "continuity", "mass"})
+"""Kinds whose largest value is measured on every configuration, violation or not."""
+
 
 @dataclass
 class Tally:
@@ -136,8 +140,10 @@ class VerifyReport:
             if t.count:
                 out.append(f"{kind}: {t.count} violations, worst {t.worst:.3g} {unit}: "
                            f"{t.worst_message}")
+            elif kind in MEASURED:
+                out.append(f"{kind}: ok, largest {t.largest_seen:.3g} {unit}")
             else:
-                out.append(f"{kind}: ok (largest {t.largest_seen:.3g} {unit})")
+                out.append(f"{kind}: ok ({unit})")
         out.append(f"terrain depth: worst {self.worst_depth_outside_features:.3g} m outside "
                    f"contact features, {self.worst_depth_inside_features:.3g} m inside")
         out.extend(f"note: {n}" for n in self.notes)

@@ -417,7 +417,68 @@ def test_the_command_line_verifies_a_good_plan_and_rejects_a_bad_one(tmp_path, c
     bad.write_text(json.dumps(doc))
     assert main(["verify", str(good)]) == 0
     out = capsys.readouterr().out
-    assert "plan verified" in out and "contact: ok" in out
+    assert "plan verified" in out and "contact: ok, largest" in out
     assert main(["verify", str(bad)]) == 1
     out = capsys.readouterr().out
     assert "NOT verified" in out and "contact: 6 violations, worst 0.01" in out
+
+
+# ---------------------------------------------------------------------- independence
+def test_our_socp_agrees_with_the_equilibrium_package_on_a_steep_stance():
+    """Cross-check against an independent formulation (the equilibrium package's conic form),
+    with force limits and a frictionless contact."""
+    from equilibrium import Contact, SocpPerQuery, Stance
+    from planner.verify.equilibrium_check import ContactPoints, Equilibrium, EquilibriumProblem
+
+    rng = np.random.default_rng(4)
+    pos = np.array([[0.3, 0.2, 0.1], [-0.2, 0.3, 0.5], [-0.1, -0.3, 0.2], [0.25, -0.2, 0.8]])
+    nrm = np.array([[0.7, 0.1, 0.7], [0.2, -0.9, 0.4], [-0.1, 0.8, 0.6], [-0.9, 0.1, 0.45]])
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    mu = np.array([0.8, 0.6, 0.0, 1.0])
+    limits = [None, 300.0, None, 150.0]
+    mass = 20.0
+    truth = SocpPerQuery(Stance.make([Contact.make(p, n, m, f) for p, n, m, f in
+                                      zip(pos, nrm, mu, limits, strict=True)], mass))
+    ours = EquilibriumProblem.build(ContactPoints(pos, nrm, mu, np.arange(4),
+                                                  dict(enumerate(limits))), mass * 9.81)
+    pts = rng.uniform([-0.5, -0.5], [0.5, 0.5], size=(300, 2))
+    expected = truth.contains_many(pts)
+    got = np.array([ours.solve(p)[0] is Equilibrium.FEASIBLE for p in pts])
+    assert 0 < expected.sum() < len(pts)
+    assert np.array_equal(got, expected)
+
+
+def test_a_sole_limit_bounds_the_sum_of_its_corner_forces():
+    from planner.verify.equilibrium_check import ContactPoints, Equilibrium, EquilibriumProblem
+
+    corners = np.array([[0.1, 0.1, 0], [-0.1, 0.1, 0], [-0.1, -0.1, 0], [0.1, -0.1, 0]], float)
+    normals = np.tile(UP, (4, 1))
+    weight = 100.0
+    for limit, answer in ((99.0, Equilibrium.INFEASIBLE), (101.0, Equilibrium.FEASIBLE)):
+        problem = EquilibriumProblem.build(ContactPoints(corners, normals, np.full(4, 0.5),
+                                                         np.zeros(4, int), {0: limit}), weight)
+        assert problem.solve(np.zeros(2))[0] is answer
+
+
+def test_verify_imports_none_of_the_planners_checks():
+    import ast
+    from pathlib import Path
+
+    import planner.verify as package
+
+    forbidden = ("planner.validity", "robots.collision", "robots.kinematics", "equilibrium")
+    for path in Path(package.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                name = ("planner." if node.level else "") + (node.module or "")
+                if node.level == 2:
+                    name = "planner." + (node.module or "")
+                names = [name]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for name in names:
+                assert not name.startswith(forbidden), (path.name, name)
+                if name.startswith("robots"):
+                    assert name == "robots.physical_rules", (path.name, name)
