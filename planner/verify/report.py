@@ -22,27 +22,29 @@ MASS_RELATIVE_TOLERANCE: float = 1e-6
 MAX_FAILURE_MESSAGES: int = 300
 """Violation messages kept in :attr:`VerifyReport.failures`; the rest are only counted."""
 
-KINDS: dict[str, str] = {
-    "contact": f"m (tolerance {CONTACT_TOLERANCE:g} m)",
-    "sole tilt": f"deg (tolerance {math.degrees(SOLE_TILT_TOLERANCE):g} deg)",
-    "patch": f"m outside (tolerance {CONTACT_TOLERANCE:g} m)",
-    "joint limit": f"rad or m (tolerance {LIMIT_TOLERANCE:g})",
-    "terrain penetration": f"m deep (tolerance {SURFACE_TOLERANCE:g} m; "
-                           f"{PENETRATION_TOLERANCE:g} m within {FEATURE_RADIUS:g} m of an "
-                           "active contact feature)",
-    "self collision": "pairs in collision (coal, exact meshes)",
-    "equilibrium": "configurations whose CM is outside the support region (fresh SOCP)",
-    "margin": "of the certificate's points outside the support region "
-              f"(radius (1 - {MARGIN_RELATIVE_TOLERANCE:g}) x margin)",
-    "continuity": f"m or rad (tolerance {MAX_CONFIGURATION_STEP:g} between configurations, "
-                  f"{CONTACT_TOLERANCE:g} at step boundaries)",
-    "stance sequence": "stances (one contact added or removed per step; first = start)",
-    "empty steps": "plans without steps",
-    "mass": f"relative difference (tolerance {MASS_RELATIVE_TOLERANCE:g})",
-    "solver failure": "SOCPs the solver did not settle",
-    "model": "model problems (unsupported geometry, gravity not along -z)",
+KINDS: dict[str, tuple[str, str]] = {
+    "contact": ("m", f"tolerance {CONTACT_TOLERANCE:g} m"),
+    "sole tilt": ("deg", f"tolerance {math.degrees(SOLE_TILT_TOLERANCE):g} deg"),
+    "patch": ("m outside", f"tolerance {CONTACT_TOLERANCE:g} m"),
+    "joint limit": ("rad or m", f"tolerance {LIMIT_TOLERANCE:g}"),
+    "terrain penetration": ("m deep", f"tolerance {SURFACE_TOLERANCE:g} m; "
+                            f"{PENETRATION_TOLERANCE:g} m within {FEATURE_RADIUS:g} m of an "
+                            "active contact feature"),
+    "self collision": ("pairs", "coal on the exact geometry"),
+    "equilibrium": ("", "fresh SOCP at the CM"),
+    "margin": ("certificate points outside",
+               f"disc of (1 - {MARGIN_RELATIVE_TOLERANCE:g}) x margin about the CM"),
+    "continuity": ("m or rad", f"tolerance {MAX_CONFIGURATION_STEP:g} between "
+                   f"configurations, {CONTACT_TOLERANCE:g} at step boundaries"),
+    "stance sequence": ("contacts differing", "one contact added or removed per step; "
+                        "the first stance is the start"),
+    "empty steps": ("", "at least one step"),
+    "mass": ("relative difference", f"tolerance {MASS_RELATIVE_TOLERANCE:g}"),
+    "solver failure": ("SOCPs", "Clarabel status other than solved or primal infeasible"),
+    "model": ("", "every geometry sampled, gravity along -z"),
 }
-"""Kinds of violation → unit of their worst value and the tolerance, for :meth:`lines`."""
+"""Kinds of violation → (unit of their worst value, the rule and tolerance), for
+:meth:`VerifyReport.lines`."""
 
 MEASURED: frozenset[str] = frozenset({"contact", "sole tilt", "patch", "joint limit",
                                       "continuity", "mass"})
@@ -135,15 +137,16 @@ class VerifyReport:
         """Human-readable summary: one line per kind with its count, the worst violation (or
         the largest value seen) and the tolerance; then notes."""
         out = [f"configurations: {self.configurations}"]
-        for kind, unit in KINDS.items():
+        for kind, (unit, rule) in KINDS.items():
             t = self.tallies[kind]
             if t.count:
-                out.append(f"{kind}: {t.count} violations, worst {t.worst:.3g} {unit}: "
+                plural = "violation" if t.count == 1 else "violations"
+                out.append(f"{kind}: {t.count} {plural}, worst {t.worst:.3g} {unit} ({rule}): "
                            f"{t.worst_message}")
             elif kind in MEASURED:
-                out.append(f"{kind}: ok, largest {t.largest_seen:.3g} {unit}")
+                out.append(f"{kind}: ok, largest {t.largest_seen:.3g} {unit} ({rule})")
             else:
-                out.append(f"{kind}: ok ({unit})")
+                out.append(f"{kind}: ok ({rule})")
         out.append(f"terrain depth: worst {self.worst_depth_outside_features:.3g} m outside "
                    f"contact features, {self.worst_depth_inside_features:.3g} m inside")
         out.extend(f"note: {n}" for n in self.notes)

@@ -11,6 +11,7 @@ from robots.physical_rules import (
     CONTACT_TOLERANCE,
     FEATURE_RADIUS,
     LIMIT_TOLERANCE,
+    MARGIN_RELATIVE_TOLERANCE,
     MAX_CONFIGURATION_STEP,
     PENETRATION_TOLERANCE,
     SOLE_TILT_TOLERANCE,
@@ -92,9 +93,9 @@ def verify_plan(plan: Plan) -> VerifyReport:
         report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "
                             f"posture {vm.reference!r} dropped")
     if plan.margin > 0:
-        report.notes.append(f"margin {plan.margin:g} m certified at radius "
-                            f"{plan.margin:g} x (1 - tolerance) by the CM and a "
-                            f"{polygon_sides()}-gon")
+        report.notes.append(f"margin {plan.margin:g} m: checked on the disc of radius "
+                            f"{plan.margin:g} x (1 - {MARGIN_RELATIVE_TOLERANCE:g}) by the CM "
+                            f"and a circumscribed {polygon_sides()}-gon")
     model, gmodel = vm.model, vm.geometry
     holds = [HoldGeometry.from_plan(h) for h in plan.holds]
     terrain = TerrainBoxes.from_plan(plan.boxes)
