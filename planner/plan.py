@@ -246,6 +246,11 @@ class Plan:
     start: list[dict[str, Any]] | None = None
     reference: str | None = None
 
+    def __post_init__(self) -> None:
+        # Contact-geometry objects (e.g. robots' ContactGeometry) are stored in file form.
+        self.limbs = {limb: spec.to_plan() if hasattr(spec, "to_plan") else spec
+                      for limb, spec in self.limbs.items()}
+
     @property
     def stance_changes(self) -> int:
         """Number of stance switches along the plan."""
