@@ -69,3 +69,16 @@ class NoFeasibleConfiguration(RobotError, RuntimeError):
 
 class InvalidConfiguration(RobotError, ValueError):
     """A configuration vector has the wrong size or non-finite entries."""
+
+
+class TerrainError(RobotError, ValueError):
+    """A hold or an obstacle is malformed (a bad patch, a non-finite yaw, a bad box size).
+
+    Attributes:
+        field: the offending attribute (``"patch"``, ``"yaw"``, ``"size"``, ...).
+        value: its value as given.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None, value: object = None):
+        self.field, self.value = field, value
+        super().__init__(message)

@@ -7,11 +7,15 @@ Format (TOML shown; JSON has the same structure)::
     robot = "climber"              # a name robots.load takes
 
     [terrain]
-    generator = "climbing_wall"    # optional: climbing_wall, rough_slope, chimney, flat_ground
+    generator = "climbing_wall"    # optional: climbing_wall, rough_slope, chimney, flat_ground,
+                                   #   stairs
     seed = 3                       # generator seed (default 0)
     options = { steepness_deg = 80.0 }   # generator keyword arguments (optional)
     holds = [ {position = [x, y, z], normal = [nx, ny, nz], friction = 0.8,
-               max_normal_force = 100.0, name = "extra"} ]          # optional, appended
+               max_normal_force = 100.0, name = "extra",
+               yaw = 0.0,                   # heading of a sole on it (rad, optional)
+               patch = [[x, y, z], ...]} ]  # convex, counter-clockwise about the normal, in
+                                            #   the hold's plane (m, optional); holds appended
     boxes = [ {center = [x, y, z], size = [sx, sy, sz], rotation = [rx, ry, rz]} ]
 
     [start]
@@ -38,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import ScenarioError, UnknownHold, UnknownLimb, UnknownRobot
+from .exceptions import ScenarioError, TerrainError, UnknownHold, UnknownLimb, UnknownRobot
 from .robot import Robot, load
 from .terrain import GENERATORS, Box, Hold, Terrain
 
@@ -47,7 +51,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 _TOP = {"name", "description", "robot", "terrain", "start", "goal"}
 _TERRAIN = {"generator", "seed", "options", "holds", "boxes"}
-_HOLD = {"position", "normal", "friction", "max_normal_force", "name"}
+_HOLD = {"position", "normal", "friction", "max_normal_force", "name", "yaw", "patch"}
 _BOX = {"center", "size", "rotation", "name"}
 _START = {"stance", "base_position", "base_rotation"}
 _GOAL = {"limb", "hold", "cm_min", "cm_max"}
@@ -140,6 +144,12 @@ def _vector(value: Any, fld: str, path: str | None, allow_inf: bool = False) -> 
     return arr
 
 
+def _patch(value: Any, fld: str, path: str | None) -> tuple[tuple[float, float, float], ...]:
+    if not isinstance(value, (list, tuple)) or len(value) < 3:
+        raise _fail(f"must be a list of at least 3 points [x, y, z] (m), got {value!r}", path, fld)
+    return tuple(tuple(float(c) for c in _vector(p, fld, path)) for p in value)  # type: ignore[misc]
+
+
 def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int:
     if isinstance(value, str):
         for i, h in enumerate(terrain.holds):
@@ -230,6 +240,9 @@ def _terrain(raw: Any, path: str | None) -> Terrain:
             t = GENERATORS[gen](seed, **options)  # type: ignore[operator]
         except TypeError as exn:
             raise _fail(f"bad generator option: {exn}", path, "terrain.options") from None
+        except TerrainError as exn:
+            where = f"terrain.options.{exn.field}" if exn.field in options else "terrain.options"
+            raise _fail(str(exn), path, where) from None
         except ValueError as exn:
             raise _fail(str(exn), path, "terrain.options") from None
         holds += t.holds
@@ -239,11 +252,22 @@ def _terrain(raw: Any, path: str | None) -> Terrain:
         for key in ("position", "normal", "friction"):
             if key not in h:
                 raise _fail("missing field", path, f"terrain.holds[{i}].{key}")
+        yaw = h.get("yaw", 0.0)
+        if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not math.isfinite(yaw):
+            raise _fail(f"must be a finite number (rad), got {yaw!r}", path,
+                        f"terrain.holds[{i}].yaw")
+        patch = h.get("patch")
+        if patch is not None:
+            patch = _patch(patch, f"terrain.holds[{i}].patch", path)
         try:
             holds.append(Hold(tuple(_vector(h["position"], f"terrain.holds[{i}].position",
                                             path)),
                               tuple(_vector(h["normal"], f"terrain.holds[{i}].normal", path)),
-                              h["friction"], h.get("max_normal_force"), str(h.get("name", ""))))
+                              h["friction"], h.get("max_normal_force"), str(h.get("name", "")),
+                              yaw=float(yaw), patch=patch))
+        except TerrainError as exn:
+            where = f"terrain.holds[{i}].{exn.field}" if exn.field else f"terrain.holds[{i}]"
+            raise _fail(str(exn), path, where) from None
         except ValueError as exn:
             if isinstance(exn, ScenarioError):
                 raise

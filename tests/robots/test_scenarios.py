@@ -155,3 +155,25 @@ def test_command_line_scenario_typo_exits_2(tmp_path, capsys):
     assert main(["scenario", "show", str(path)]) == 2
     err = capsys.readouterr().err
     assert str(path) in err and "robot" in err and "available" in err
+
+
+@pytest.mark.parametrize("name", ["talos-walk", "talos-stairs"])
+def test_the_talos_sole_scenarios_load_and_have_a_feasible_start(name):
+    sc = load_scenario(name)
+    assert sc.description and sc.robot_name == "talos"
+    assert set(sc.start_stance) == {"left_foot", "right_foot"}
+    feet = [sc.terrain.hold(i) for i in sc.start_stance.values()]
+    assert sorted(round(h.position[1], 1) for h in feet) == [-0.1, 0.1]
+    assert all(abs(h.position[0] - feet[0].position[0]) < 0.03 for h in feet)
+    q, report = find_start_configuration(sc)
+    assert report.feasible, report.reasons()
+
+
+def test_talos_stairs_goal_is_beyond_the_top_nose_and_40_cm_up():
+    sc = load_scenario("talos-stairs")
+    robot = sc.robot()
+    q, _ = find_start_configuration(sc)
+    nose = (3 - 1) * 0.30  # step 3's nose (x, m)
+    assert sc.goal.cm_min[0] == pytest.approx(nose)
+    assert sc.goal.cm_min[2] >= robot.com(q)[2] + 0.4
+    assert {h.name for h in sc.terrain.holds} >= {"rail_0", "s3_2_4"}
