@@ -37,8 +37,8 @@ SAMPLE_SPACING: float = 0.005
 """Spacing (m) of the points sampled on the surface of the geometries tested with the feature
 rule; penetration between samples is under spacing²/(8·curvature radius)."""
 
-CLUSTERS_PER_AXIS: int = 4
-"""A geometry's samples are grouped in grid cells of a quarter of its bounding radius (at least
+CLUSTERS_PER_AXIS: int = 8
+"""A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
 two sample spacings); a cell's bounding sphere culls its points against each box."""
 
 ActiveFeatures = Mapping[str, Sequence[Hold]]
@@ -86,7 +86,7 @@ def _tube(radius: float, length: float, spacing: float) -> np.ndarray:
 
 def _triangles(vertices: np.ndarray, triangles: np.ndarray, spacing: float) -> np.ndarray:
     """Mesh vertices, points along every edge at most ``spacing`` apart, and points inside
-    every triangle at a density of about 2 per spacing² (a fixed low-discrepancy pattern)."""
+    every triangle at a density of about 1 per spacing² (a fixed low-discrepancy pattern)."""
     pts = [vertices]
     if not len(triangles):
         return vertices
@@ -98,7 +98,7 @@ def _triangles(vertices: np.ndarray, triangles: np.ndarray, spacing: float) -> n
             t = np.arange(1, n[i]) / n[i]
             pts.append(p[i] + np.outer(t, q[i] - p[i]))
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    count = np.floor(2 * area / spacing ** 2).astype(int)
+    count = np.floor(area / spacing ** 2).astype(int)
     for i in np.flatnonzero(count > 0):
         k = np.arange(count[i]) + 0.5
         u = (k * 0.7548776662466927) % 1.0  # the plastic number's R2 sequence
@@ -190,6 +190,34 @@ def _clusters(points: np.ndarray, size: float
     return centres, radii, members
 
 
+def within_polygon(local: np.ndarray, corners: np.ndarray, radius: float) -> np.ndarray:
+    """Whether points, in the frame of a convex polygon lying in its plane z = z0 (``corners``
+    k × 3 in that frame, counter-clockwise about +z), are within ``radius`` (m) of it."""
+    c2 = corners[:, :2]
+    z0 = float(corners[0, 2])
+    h2 = (local[:, 2] - z0) ** 2
+    room = radius ** 2 - h2
+    out = room >= 0
+    if not out.any():
+        return out
+    xy = local[:, :2]
+    edges = np.roll(c2, -1, axis=0) - c2
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    signed = xy @ normals.T - np.sum(normals * c2, axis=1)
+    outside = signed.max(axis=1) > 0
+    check = out & outside
+    if check.any():
+        idx = np.flatnonzero(check)
+        best = np.full(len(idx), np.inf)
+        p = xy[idx]
+        for a, e in zip(c2, edges, strict=True):
+            t = np.clip(((p - a) @ e) / float(e @ e), 0.0, 1.0)
+            best = np.minimum(best, np.sum((p - a - np.outer(t, e)) ** 2, axis=1))
+        out[idx] = best <= room[idx]
+    return out
+
+
 @dataclass(frozen=True)
 class FeatureViolation:
     """A point of a limb's geometry inside the terrain where the rule forbids it."""
@@ -250,6 +278,7 @@ class CollisionChecker:
                 self._clusters[g] = _clusters(pts, max(
                     2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
         self._frames = dict(robot.limb_frames)
+        self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
         self.checks = 0
 
@@ -271,21 +300,31 @@ class CollisionChecker:
         self._active = limbs
 
     # ------------------------------------------------------------------ the feature rule
-    def _feature_distance(self, limb: str, hold: Hold, points: np.ndarray) -> np.ndarray:
-        """Distance (m) of points to the limb's feature on ``hold``: the larger of the distance
-        to the feature where q puts it and to where the hold places it."""
+    def _near_feature(self, limb: str, hold: Hold, points: np.ndarray) -> np.ndarray:
+        """Whether points are within FEATURE_RADIUS of the limb's feature on ``hold``, both
+        where q puts it and where the hold places it."""
         geometry: ContactGeometry = self.robot.contact_geometry[limb]
-        fid = self._frames[limb]
-        frame = self.robot.model.frames[fid]
+        frame = self.robot.model.frames[self._frames[limb]]
         M = self._data.oMi[frame.parentJoint] * frame.placement
-        local = geometry.local_points
-        actual = local @ M.rotation.T + M.translation
+        R2 = FEATURE_RADIUS ** 2
         if geometry.is_surface:
-            return np.maximum(distance_to_polygon(points, actual),
-                              distance_to_polygon(points, geometry.world_points(hold)))
-        contact = actual[0] - geometry.radius * hold.nu
-        return np.maximum(np.linalg.norm(points - contact, axis=1),
-                          np.linalg.norm(points - hold.r, axis=1))
+            corners = geometry.local_points
+            near = within_polygon((points - M.translation) @ M.rotation, corners,
+                                  FEATURE_RADIUS)
+            if near.any():
+                idx = np.flatnonzero(near)
+                key = (limb, id(hold))
+                target = self._targets.get(key)
+                if target is None:
+                    target = (geometry.target_position(hold), geometry.target_rotation(hold),
+                              hold)  # the hold is kept so that its id stays unique
+                    self._targets[key] = target
+                p_t, R_t, _ = target
+                near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, FEATURE_RADIUS)
+            return near
+        contact = M.rotation @ geometry.centre + M.translation - geometry.radius * hold.nu
+        near = np.sum((points - contact) ** 2, axis=1) <= R2
+        return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
 
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:
@@ -325,7 +364,7 @@ class CollisionChecker:
                     p_in, d_in = pts[inside], depth[inside]
                     ok = np.zeros(len(p_in), dtype=bool)
                     for hold in holds:
-                        ok |= self._feature_distance(limb, hold, p_in) <= FEATURE_RADIUS
+                        ok |= self._near_feature(limb, hold, p_in)
                     bad_far = ~ok
                     bad_deep = ok & (d_in > PENETRATION_TOLERANCE)
                     if bad_far.any() or bad_deep.any():
