@@ -95,8 +95,8 @@ def _validated_patch(patch, position: np.ndarray, normal: np.ndarray,
                   "counter-clockwise about the normal")
     offsets = _edge_offsets(uv, uv)
     if np.min(offsets) < -PATCH_TOLERANCE:
-        e, k = np.unravel_index(int(np.argmin(offsets)), offsets.shape)
-        raise bad(f"is not convex: point {k} lies {-offsets[e, k]:.3g} m right of edge "
+        e, v = (int(i) for i in np.unravel_index(int(np.argmin(offsets)), offsets.shape))
+        raise bad(f"is not convex: point {v} lies {-offsets[e, v]:.3g} m right of edge "
                   f"{e}->{(e + 1) % len(uv)}")
     inside = _edge_offsets(uv, np.zeros((1, 2)))
     if np.min(inside) < -PATCH_TOLERANCE:
@@ -258,6 +258,10 @@ class Terrain:
         """Plain-data form."""
         return {"holds": [h.to_dict() for h in self.holds],
                 "boxes": [b.to_dict() for b in self.boxes]}
+
+
+def _xyz(v) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def _unit(v) -> tuple[float, float, float]:
@@ -525,14 +529,13 @@ def stairs(seed: int = 0, *, steps: int = 3, rise: float = 0.15, run: float = 0.
         boxes.append(Box(tuple(centre), (length, rail_width, rail_thickness),
                          (0.0, -slope, 0.0), name=label))
         w = rail_width / 2 - inset
-        patch = tuple(tuple(float(c) for c in side + t * along + v * across)
-                      for t, v in ((inset, -w), (length - inset, -w), (length - inset, w),
-                                   (inset, w)))  # counter-clockwise about top_normal
+        rail_top = tuple(_xyz(side + t * along + v * across)
+                         for t, v in ((inset, -w), (length - inset, -w), (length - inset, w),
+                                      (inset, w)))  # counter-clockwise about top_normal
         for k in range(count):
-            pos = side + (k + 0.5) * (length / count) * along
-            holds.append(Hold(tuple(float(c) for c in pos), _unit(top_normal),
-                              float(rail_friction), name=f"{label}_{k}", yaw=rail_yaw,
-                              patch=patch))  # type: ignore[arg-type]
+            holds.append(Hold(_xyz(side + (k + 0.5) * (length / count) * along),
+                              _unit(top_normal), float(rail_friction), name=f"{label}_{k}",
+                              yaw=rail_yaw, patch=rail_top))
     return Terrain(tuple(holds), tuple(boxes))
 
 
