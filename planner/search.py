@@ -523,15 +523,11 @@ class StancePlanner:
             resolution=self.settings.resolution, stats=stats, **self._plan_extras())
 
     def _plan_extras(self) -> dict[str, Any]:
-        """The plan-file keys of the contact-model and margin work (see planner/plan.py)."""
-        extras: dict[str, Any] = {}
-        fields = getattr(Plan, "__dataclass_fields__", {})
-        if "margin" in fields:
-            extras["margin"] = self.settings.margin
-        if "start" in fields:
-            extras["start"] = [{"limb": k, "hold": v}
-                               for k, v in sorted(self.scenario.start_stance.items())]
-        return extras
+        """The plan-file keys of the contact model and the margin (see planner/plan.py)."""
+        return {"margin": self.settings.margin,
+                "start": [{"limb": k, "hold": v}
+                          for k, v in sorted(self.scenario.start_stance.items())],
+                "reference": self.robot.spec.reference}
 
 
 def plan_scenario(scenario: Scenario, settings: PlannerSettings | None = None, **kwargs: Any

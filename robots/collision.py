@@ -260,12 +260,13 @@ class CollisionChecker:
         self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)
         self._box_rotation = [b.rotation_matrix() for b in terrain.boxes]
         self._box_half = np.array([b.size for b in terrain.boxes]).reshape(-1, 3) / 2
-        self._box_radius = np.linalg.norm(self._box_half, axis=1)
         self._box_names = [b.name for b in terrain.boxes]
         # Geometries of each limb's end body, with their surface samples.
         self.limb_bodies: dict[str, list[int]] = {}
         self._samples: dict[int, np.ndarray] = {}
         self._sample_radius: dict[int, float] = {}
+        self._sphere_radius: dict[int, float] = {}
+        self._last_depth = 0.0
         self._clusters: dict[int, tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
         for limb, fid in robot.limb_frames.items():
             subtree = _subtree(robot, robot.model.frames[fid].parentJoint)
@@ -275,8 +276,14 @@ class CollisionChecker:
                 pts = surface_samples(gm.geometryObjects[g].geometry)
                 self._samples[g] = pts
                 self._sample_radius[g] = float(np.max(np.linalg.norm(pts, axis=1)))
+                geo = gm.geometryObjects[g].geometry
+                if type(geo).__name__ == "Sphere":
+                    self._sphere_radius[g] = float(geo.radius)
                 self._clusters[g] = _clusters(pts, max(
                     2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
+        self._box_rotations = np.array(self._box_rotation).reshape(-1, 3, 3)
+        self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
+            robot.model, gm, self.geometry_data)
         self._frames = dict(robot.limb_frames)
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
@@ -300,17 +307,17 @@ class CollisionChecker:
         self._active = limbs
 
     # ------------------------------------------------------------------ the feature rule
-    def _near_feature(self, limb: str, hold: Hold, points: np.ndarray) -> np.ndarray:
-        """Whether points are within FEATURE_RADIUS of the limb's feature on ``hold``, both
+    def _near_feature(self, limb: str, hold: Hold, points: np.ndarray,
+                      radius: float = FEATURE_RADIUS) -> np.ndarray:
+        """Whether points are within ``radius`` (m) of the limb's feature on ``hold``, both
         where q puts it and where the hold places it."""
         geometry: ContactGeometry = self.robot.contact_geometry[limb]
         frame = self.robot.model.frames[self._frames[limb]]
         M = self._data.oMi[frame.parentJoint] * frame.placement
-        R2 = FEATURE_RADIUS ** 2
+        R2 = radius ** 2
         if geometry.is_surface:
             corners = geometry.local_points
-            near = within_polygon((points - M.translation) @ M.rotation, corners,
-                                  FEATURE_RADIUS)
+            near = within_polygon((points - M.translation) @ M.rotation, corners, radius)
             if near.any():
                 idx = np.flatnonzero(near)
                 key = (limb, id(hold))
@@ -320,60 +327,102 @@ class CollisionChecker:
                               hold)  # the hold is kept so that its id stays unique
                     self._targets[key] = target
                 p_t, R_t, _ = target
-                near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, FEATURE_RADIUS)
+                near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, radius)
             return near
         contact = M.rotation @ geometry.centre + M.translation - geometry.radius * hold.nu
         near = np.sum((points - contact) ** 2, axis=1) <= R2
         return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
+
+    def _sphere_on_face(self, limb: str, g: int, M: pin.SE3, b: int,
+                        holds: Sequence[Hold]) -> bool | None:
+        """Exact verdict for a sphere resting on one face of box b (its centre over the face):
+        the sphere's part inside the box is then a cap of chord radius √(2 r d) around its
+        deepest point, d the depth. ``None`` when that case does not apply (then the samples
+        decide)."""
+        radius = self._sphere_radius.get(g)
+        if radius is None:
+            return None
+        R = self._box_rotation[b]
+        local = R.T @ (M.translation - self._box_centre[b])
+        excess = np.abs(local) - self._box_half[b]
+        out = np.flatnonzero(excess > 0)
+        if len(out) != 1:
+            return None
+        axis = int(out[0])
+        depth = radius - float(excess[axis])
+        self._last_depth = depth
+        if depth <= SURFACE_TOLERANCE:
+            return True
+        if depth > PENETRATION_TOLERANCE:
+            return False
+        normal = R[:, axis] * (1.0 if local[axis] > 0 else -1.0)
+        deepest = M.translation - radius * normal
+        spread = math.sqrt(2 * radius * depth)
+        for hold in holds:
+            near = self._near_feature(limb, hold, deepest[None, :], FEATURE_RADIUS - spread)
+            if near[0]:
+                return True
+        return None  # not certainly inside the feature: let the samples decide
 
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:
         """Points of the active limbs' end bodies inside the terrain against the rule, at the
         configuration of the last collision query."""
         out: list[FeatureViolation] = []
-        if not len(self._box_centre):
+        if not len(self._box_centre) or not features:
             return out
         gd, gm = self.geometry_data, self.geometry_model
-        for limb, holds in features.items():
-            for g in self.limb_bodies[limb]:
-                M = gd.oMg[g]
-                gap = (np.linalg.norm(self._box_centre - M.translation, axis=1)
-                       - self._box_radius - self._sample_radius[g])
-                near = np.flatnonzero(gap < 0.0)
-                if not len(near):
+        geoms = [(limb, g) for limb in features for g in self.limb_bodies[limb]]
+        if not geoms:
+            return out
+        centres = np.array([gd.oMg[g].translation for _, g in geoms])
+        radii = np.array([self._sample_radius[g] for _, g in geoms])
+        # Distance from each geometry's centre to each box (0 inside) against its radius.
+        local = np.einsum("bji,gbj->gbi", self._box_rotations,
+                          centres[:, None, :] - self._box_centre[None, :, :])
+        gap = np.linalg.norm(np.maximum(np.abs(local) - self._box_half[None], 0.0), axis=2)
+        close = gap < radii[:, None]
+        for i in np.flatnonzero(close.any(axis=1)):
+            limb, g = geoms[i]
+            M = gd.oMg[g]
+            cluster_centres, cluster_radii, members = self._clusters[g]
+            world_centres = None
+            for b in np.flatnonzero(close[i]):
+                if not pin.computeCollision(gm, gd, self._pair_index[(g, self.terrain_geoms[b])]):
+                    continue  # coal: this geometry does not reach the box at all
+                verdict = self._sphere_on_face(limb, g, M, b, features[limb])
+                if verdict is not None:
+                    if verdict:
+                        continue
+                    out.append(FeatureViolation(gm.geometryObjects[g].name,
+                                                self._box_names[b], self._last_depth, True))
+                    if first_only:
+                        return out
                     continue
-                centres, radii, members = self._clusters[g]
-                world_centres = centres @ M.rotation.T + M.translation
-                samples = self._samples[g]
-                for b in near:
-                    pair = self._pair_index[(g, self.terrain_geoms[b])]
-                    if not pin.computeCollision(gm, gd, pair):
-                        continue  # coal: this geometry does not reach the box at all
-                    reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
-                                      self._box_half[b]) + radii
-                    hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
-                    if not len(hit):
-                        continue
-                    index = np.concatenate([members[k] for k in hit])
-                    pts = samples[index] @ M.rotation.T + M.translation
-                    depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
-                                      self._box_half[b])
-                    inside = depth > SURFACE_TOLERANCE
-                    if not inside.any():
-                        continue
-                    p_in, d_in = pts[inside], depth[inside]
-                    ok = np.zeros(len(p_in), dtype=bool)
-                    for hold in holds:
-                        ok |= self._near_feature(limb, hold, p_in)
-                    bad_far = ~ok
-                    bad_deep = ok & (d_in > PENETRATION_TOLERANCE)
-                    if bad_far.any() or bad_deep.any():
-                        worst = float(np.max(d_in[bad_far | bad_deep]))
-                        out.append(FeatureViolation(gm.geometryObjects[g].name,
-                                                    self._box_names[b], worst,
-                                                    not bool(bad_far.any())))
-                        if first_only:
-                            return out
+                if world_centres is None:
+                    world_centres = cluster_centres @ M.rotation.T + M.translation
+                reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
+                                  self._box_half[b]) + cluster_radii
+                hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
+                if not len(hit):
+                    continue
+                index = np.concatenate([members[k] for k in hit])
+                pts = self._samples[g][index] @ M.rotation.T + M.translation
+                depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
+                                  self._box_half[b])
+                inside = depth > SURFACE_TOLERANCE
+                if not inside.any():
+                    continue
+                p_in, d_in = pts[inside], depth[inside]
+                ok = np.zeros(len(p_in), dtype=bool)
+                for hold in features[limb]:
+                    ok |= self._near_feature(limb, hold, p_in)
+                bad = ~ok | (d_in > PENETRATION_TOLERANCE)
+                if bad.any():
+                    out.append(FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
+                                                float(np.max(d_in[bad])), bool(ok[bad].all())))
+                    if first_only:
+                        return out
         return out
 
     # ------------------------------------------------------------------ queries
@@ -383,8 +432,7 @@ class CollisionChecker:
         features = features or {}
         self._activate(frozenset(features))
         self.checks += 1
-        if pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
-                                 self.geometry_data, q, True):
+        if pin.computeCollisions(self.robot.model, self._data, self.broadphase, q, True):
             return True
         return bool(self.feature_violations(features, first_only=True))
 
