@@ -116,11 +116,13 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
 def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.ndarray,
                   x_goal: np.ndarray, *, time_limit: float = 2.0,
                   resolution: float = DEFAULT_RESOLUTION, planner: str = "KPIECE1",
-                  manifold: str = "atlas", base_range: float = 1.0) -> OneStepResult:
+                  manifold: str = "atlas", base_range: float = 1.0,
+                  use_ompl: bool = True) -> OneStepResult:
     """Plan from ``x_start`` to ``x_goal`` within one stance (both on its manifold, valid).
 
     A direct on-manifold interpolation is tried first (what RRTConnect's first connection
-    attempt would do); if any of its states is invalid, OMPL plans.
+    attempt would do); if any of its states is invalid, OMPL plans (unless ``use_ompl`` is
+    false).
     """
     start = time.perf_counter()
     checks0 = validity.stats.checks
@@ -129,6 +131,9 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
     if direct is not None and all(validity(x) for x in direct):
         return OneStepResult([x_start, *direct], time.perf_counter() - start,
                              validity.stats.checks - checks0)
+    if not use_ompl:
+        return OneStepResult(None, time.perf_counter() - start,
+                             validity.stats.checks - checks0, "direct path blocked")
     if planner not in PLANNERS:
         raise ValueError(f"unknown planner {planner!r}; available: {', '.join(PLANNERS)}")
     ob, og, _ = _ompl()

@@ -29,9 +29,11 @@ from equilibrium import Stance, TestSampleCache, points_in_convex_polygon
 from robots import (
     CollisionChecker,
     Goal,
+    Hold,
     Robot,
     Scenario,
     StanceKinematics,
+    Terrain,
     candidate_holds,
     find_start_configuration,
     project,
@@ -61,6 +63,25 @@ the support region of every stance it stands in (``--margin``)."""
 HOLD_DISTANCE_WEIGHT: float = 0.5
 """Weight (dimensionless) of a hold's distance from the limb's end-effector when candidate
 holds are ordered; their progress towards the goal (m) counts with weight 1."""
+
+
+SWING_CLEARANCE_RADII: float = 3.0
+"""A swinging limb lifts its contact feature at least this many foot-sphere radii off a hold."""
+
+SWING_CLEARANCE_REACH: float = 0.1
+"""... and at least this fraction (dimensionless) of the limb's reach."""
+
+
+def swing_clearance(robot: Robot, limb: str) -> float:
+    """How far (m) a swinging limb's feature is lifted off a hold before it moves on: the
+    larger of SWING_CLEARANCE_RADII foot radii and SWING_CLEARANCE_REACH of its reach."""
+    return max(SWING_CLEARANCE_RADII * robot.contact_geometry[limb].radius,
+               SWING_CLEARANCE_REACH * robot.limb_reach[limb])
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else v
 
 
 @dataclass
@@ -128,6 +149,7 @@ class SearchStats:
     one_step_calls: int = 0
     one_step_failures: int = 0
     restarts: int = 0
+    swing_waypoint_paths: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -289,6 +311,58 @@ class StancePlanner:
             self.stats.one_step_failures += 1
         return res.path
 
+    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray
+                ) -> np.ndarray | None:
+        """A configuration of ``contacts`` (``limb`` free) near x with ``limb``'s contact
+        feature :func:`swing_clearance` away from ``hold``, along the mean of the hold's normal
+        and the direction from the hold to the robot's base, valid for ``contacts``."""
+        h = self.terrain.hold(hold)
+        up = h.nu + _unit(x[:3] - h.r)
+        up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
+        virtual = Hold(tuple(h.r + swing_clearance(self.robot, limb) * up), tuple(h.normal),
+                       h.friction, yaw=h.yaw, name="lifted")
+        terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
+        kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
+        res = project(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
+        if not res.success or not self.validity(contacts)(res.x):
+            return None
+        return res.x
+
+    def _swing(self, contacts: Contacts, limb: str, lift_off: int | None, touch_down: int,
+               a: np.ndarray, b: np.ndarray, deadline: float) -> list[np.ndarray] | None:
+        """A one-step path in ``contacts`` from a to b while ``limb`` swings from ``lift_off``
+        (or from the air) to ``touch_down``: the direct path, else through lifted waypoints
+        (straight lift-off and touch-down, OMPL in between), else OMPL from a to b. The
+        caller holds :meth:`StanceValidity.swinging` for the limb."""
+        validity, kin = self.validity(contacts), self.kinematics(contacts)
+        t0 = time.perf_counter()
+        direct = plan_one_step(kin, validity, a, b, resolution=self.settings.resolution,
+                               use_ompl=False)
+        self.stats.time_one_step += time.perf_counter() - t0
+        if direct.path is not None:
+            self.stats.one_step_calls += 1
+            return direct.path
+        t0 = time.perf_counter()
+        waypoints = [a]
+        if lift_off is not None:
+            lifted = self._lifted(contacts, limb, lift_off, a)
+            if lifted is not None:
+                waypoints.append(lifted)
+        landing = self._lifted(contacts, limb, touch_down, b)
+        self.stats.time_sampling += time.perf_counter() - t0
+        if landing is not None and len(waypoints) + (lift_off is None) == 2:
+            waypoints += [landing, b]
+            path: list[np.ndarray] = [a]
+            for u, v in itertools.pairwise(waypoints):
+                part = self._one_step(contacts, u, v, deadline)
+                if part is None:
+                    break
+                path += part[1:]
+            else:
+                self.stats.swing_waypoint_paths += 1
+                return path
+        return self._one_step(contacts, a, b, deadline)
+
     # ------------------------------------------------------------------ expansion
     def _goal_reached(self, node: _Node) -> bool:
         goal = self.scenario.goal
@@ -373,7 +447,7 @@ class StancePlanner:
                             self.stats.transitions_failed += 1
                             break
                     with self.validity(rest).swinging(limb, [old_hold, hold]):
-                        path_b = self._one_step(rest, t1, t2, deadline)
+                        path_b = self._swing(rest, limb, old_hold, hold, t1, t2, deadline)
                     if path_b is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
@@ -392,8 +466,8 @@ class StancePlanner:
                         t2 = self._sample(self.kinematics(new), node.x,
                                           self.validity(node.contacts), node.contacts,
                                           keep_cm=True)
-                        path = None if t2 is None else self._one_step(node.contacts, node.x,
-                                                                     t2, deadline)
+                        path = None if t2 is None else self._swing(
+                            node.contacts, limb, None, hold, node.x, t2, deadline)
                     if t2 is None or path is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1

@@ -1,23 +1,27 @@
 """Robots on holds: example-robot-data models on Pinocchio, terrain, scenarios, stance kinematics.
 
 ``robots.load(name)`` builds a :class:`Robot` (hyq, anymal, solo12, talos, and our own
-free-climbing ``climber``); :mod:`robots.terrain` makes holds and obstacles;
+free-climbing ``climber``), each limb a point or surface contact (:class:`ContactGeometry`);
+:mod:`robots.physical_rules` states the rules a plan obeys; :mod:`robots.terrain` makes holds
+and obstacles (climbing walls with ledges, slopes, chimneys, flat ground, stairs);
 :mod:`robots.scenario` reads planning problems; :class:`StanceKinematics` is the closure
 constraint of a stance with its Jacobian; :func:`project`, :func:`sample_on_manifold` and
 :func:`reachable_holds` are the planner's building blocks; :class:`CollisionChecker` checks
-self- and terrain collisions. Depends on :mod:`equilibrium` (and Pinocchio).
+self- and terrain collisions under the contact-feature rule. Depends on :mod:`equilibrium` (and Pinocchio).
 """
 
 import logging
 
 from .catalog import CATALOG, RobotSpec
-from .collision import CollisionChecker
+from .collision import CollisionChecker, stance_features
+from .contact_model import ContactGeometry
 from .exceptions import (
     InvalidConfiguration,
     ModelDataError,
     NoFeasibleConfiguration,
     RobotError,
     ScenarioError,
+    TerrainError,
     UnknownHold,
     UnknownLimb,
     UnknownRobot,
@@ -43,6 +47,7 @@ from .terrain import (
     climbing_wall,
     flat_ground,
     rough_slope,
+    stairs,
 )
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -53,6 +58,7 @@ __all__ = [
     "Box",
     "CollisionChecker",
     "ContactAssignment",
+    "ContactGeometry",
     "FeasibilityReport",
     "Goal",
     "Hold",
@@ -67,6 +73,7 @@ __all__ = [
     "ScenarioError",
     "StanceKinematics",
     "Terrain",
+    "TerrainError",
     "UnknownHold",
     "UnknownLimb",
     "UnknownRobot",
@@ -86,5 +93,7 @@ __all__ = [
     "rough_slope",
     "sample_on_manifold",
     "scenario_from_dict",
+    "stairs",
+    "stance_features",
     "with_contact",
 ]
