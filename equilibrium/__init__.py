@@ -34,10 +34,12 @@ from .exceptions import (
     InvalidParameter,
     InvalidQuery,
     InvalidStance,
+    NotAPolygon,
     SolverError,
     StanceFileError,
 )
 from .friction_models import FrictionCone, FrictionModel, FrictionPyramid
+from .margins import MarginBounds
 from .polygons import (
     PolygonPair,
     SupportPoint,
@@ -49,7 +51,7 @@ from .polygons import (
 from .project import ProjectResult, project
 from .socp_data import EquilibriumSOCP
 from .stance import STANDARD_GRAVITY, Stance
-from .test_sample import TestSampleCache, default_test_eps
+from .test_sample import TestSampleCache, default_margin_accuracy, default_test_eps
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
@@ -73,6 +75,8 @@ __all__ = [
     "InvalidParameter",
     "InvalidQuery",
     "InvalidStance",
+    "MarginBounds",
+    "NotAPolygon",
     "PolygonLookup",
     "PolygonPair",
     "ProjectResult",
@@ -90,6 +94,7 @@ __all__ = [
     "convex_hull",
     "convex_intersection",
     "default_box_half_width",
+    "default_margin_accuracy",
     "default_test_eps",
     "linearized_region",
     "points_in_convex_polygon",

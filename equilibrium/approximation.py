@@ -19,7 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from .clarabel_solver import ExtremalPoint, ExtremalPointSolver, SolveStatus
-from .exceptions import InvalidParameter, SolverError
+from .exceptions import InvalidParameter, NotAPolygon, SolverError
 from .friction_models import FrictionCone, FrictionModel
 from .polygons import PolygonPair, SupportPoint, distance_to_segment
 from .stance import Stance
@@ -223,7 +223,7 @@ class RegionApproximation:
             support.extend(extra)
         try:
             self.pair = PolygonPair.from_support_points(support, tol, self.exact_height)
-        except ValueError:
+        except NotAPolygon:
             self._set_degenerate(pts[[ip, iq]])
             return
         self.shape = Shape.POLYGON
@@ -291,9 +291,8 @@ class RegionApproximation:
         spent = 0
         while heap and gap > eps:
             neg_area, uid = heapq.heappop(heap)
-            try:
-                j = pair.index_of(uid)
-            except ValueError:
+            j = pair.index_of(uid)
+            if j is None:
                 continue  # that triangle was split already
             if -neg_area <= floor:
                 break

@@ -18,10 +18,11 @@ import numpy as np
 from .clarabel_solver import FeasibilitySolver
 from .exceptions import InvalidQuery
 from .friction_models import FrictionModel, FrictionPyramid
+from .margins import check_length, erode, signed_distance
 from .polygons import INSIDE, PolygonPair, convex_hull, points_in_convex_polygon
 from .project import ProjectResult, project
 from .stance import Stance
-from .tolerances import DEGENERATE_WIDTH
+from .tolerances import DEGENERATE_WIDTH, MARGIN_POLYGON_SIDES
 
 
 def support_polygon(stance: Stance) -> np.ndarray:
@@ -64,17 +65,42 @@ class SocpPerQuery:
         """SOCPs solved (one per query)."""
         return self.solver.solves
 
-    def contains(self, point) -> bool:
-        """Whether the CM at ``point`` (m) is in equilibrium: one SOCP (8)."""
-        pts = _as_points(point)
-        self.queries += 1
-        return self.solver.feasible(pts[0])
+    def contains(self, point, margin: float = 0.0) -> bool:
+        """Whether the CM at ``point`` (m) is in equilibrium: one SOCP (8).
 
-    def contains_many(self, points) -> np.ndarray:
-        """One SOCP per point, in order."""
+        With ``margin`` r > 0 (m): a sufficient test that the disc of radius r around the
+        point is in the region: the point and the MARGIN_POLYGON_SIDES vertices of the regular
+        polygon circumscribing the disc (at r / cos(π/N) from the point) are all feasible,
+        stopping at the first infeasible one (the region is convex, so it then contains the
+        polygon and the disc). Conservative: it may answer ``False`` for a disc inside the
+        region when the polygon is not, i.e. it certifies radius r · 1/cos(π/N) (+2 % for
+        N = 16). Costs up to N + 1 SOCPs.
+        """
+        pts = _as_points(point)
+        r = check_length(margin, "margin") if margin else 0.0
+        self.queries += 1
+        return self._feasible_disc(pts[0], r)
+
+    def contains_many(self, points, margin: float = 0.0) -> np.ndarray:
+        """One SOCP per point (up to N + 1 with a margin), in order."""
         pts = _as_points(points)
+        r = check_length(margin, "margin") if margin else 0.0
         self.queries += len(pts)
-        return np.array([self.solver.feasible(p) for p in pts], dtype=bool)
+        return np.array([self._feasible_disc(p, r) for p in pts], dtype=bool)
+
+    def _feasible_disc(self, p: np.ndarray, r: float) -> bool:
+        if not self.solver.feasible(p):
+            return False
+        if r == 0.0:
+            return True
+        n = MARGIN_POLYGON_SIDES
+        rho = r / math.cos(math.pi / n)
+        for k in range(n):
+            angle = 2.0 * math.pi * k / n
+            q = (float(p[0]) + rho * math.cos(angle), float(p[1]) + rho * math.sin(angle))
+            if not self.solver.feasible(q):
+                return False
+        return True
 
 
 class PolygonLookup:
@@ -111,8 +137,16 @@ class PolygonLookup:
         return cls(result.inner, DEGENERATE_WIDTH * stance.length_scale
                    if len(result.inner) <= 2 else 0.0, pair)
 
-    def contains(self, point) -> bool:
-        """Whether ``point`` lies in the polygon."""
+    def contains(self, point, margin: float = 0.0) -> bool:
+        """Whether ``point`` lies in the polygon; with ``margin`` r > 0 (m), whether the disc
+        of radius r around it does (its distance to every edge line is at least r: the exact
+        erosion of the convex polygon). A segment, a point or an empty polygon holds no disc.
+        """
+        if margin:
+            pts = _as_points(point)
+            r = check_length(margin, "margin")
+            self.queries += 1
+            return self._disc_inside(float(pts[0, 0]), float(pts[0, 1]), r)
         self.queries += 1
         if self._pair is not None:
             x, y = float(point[0]), float(point[1])
@@ -127,9 +161,21 @@ class PolygonLookup:
         return bool(points_in_convex_polygon(_as_points(point), self.vertices,
                                              self.tolerance)[0])
 
-    def contains_many(self, points) -> np.ndarray:
-        """Vectorised membership."""
+    def _disc_inside(self, x: float, y: float, r: float) -> bool:
+        if len(self.vertices) < 3:
+            return False
+        return signed_distance(self.vertices, x, y) >= r
+
+    def contains_many(self, points, margin: float = 0.0) -> np.ndarray:
+        """Vectorised membership (of discs of radius ``margin`` m when positive)."""
         pts = _as_points(points)
+        if margin:
+            r = check_length(margin, "margin")
+            self.queries += len(pts)
+            eroded = erode(self.vertices, r) if len(self.vertices) >= 3 else np.zeros((0, 2))
+            if len(eroded) < 3:
+                return np.zeros(len(pts), dtype=bool)
+            return points_in_convex_polygon(pts, eroded)
         self.queries += len(pts)
         if self._pair is not None:
             return self._pair.locate_many(pts)[0]

@@ -199,13 +199,31 @@ class FeasibilitySolver:
         self.solve_time += time.perf_counter() - start
         self.solves += 1
         status = solution.status
+        self._b[self._rows] = values
+        if status not in _SOLVED and status not in _INFEASIBLE:
+            # An updated solver keeps the scaling of its first data; near the region's
+            # boundary that can stall it. One fresh solve with this b decides most such cases.
+            rescue = clarabel.DefaultSolver(
+                sp.csc_matrix((form.n_variables, form.n_variables)),
+                np.zeros(form.n_variables), sp.csc_matrix(form.A), self._b.copy(), form.cones,
+                solver_settings())
+            fresh = rescue.solve()
+            self.solves += 1
+            log.info("(8) at y = %s stopped with %s; fresh solve: %s", (y[0], y[1]), status,
+                     fresh.status)
+            if fresh.status in _SOLVED or fresh.status in _INFEASIBLE:
+                solution, status = fresh, fresh.status
         if status in _INFEASIBLE:
             return FeasibilityResult(False, None, solution.iterations)
-        self._b[self._rows] = values
-        if status in _SOLVED or _accept_inexact(_with_b(form, self._b), solution, str(status)):
+        if status in _SOLVED or (status not in _UNBOUNDED and _accept_inexact(
+                _with_b(form, self._b), solution, str(status))):
             forces = np.asarray(solution.x).reshape(-1, 3) * form.weight
             return FeasibilityResult(True, forces, solution.iterations)
-        return FeasibilityResult(False, None, solution.iterations)
+        # Any other status (maximum iterations or insufficient progress with a large residual,
+        # a numerical error, dual infeasibility of a problem with no objective) says nothing
+        # about feasibility: it is a failure, never an "infeasible" answer.
+        raise SolverError(f"Clarabel could not solve (8) at y = {(float(y[0]), float(y[1]))}: "
+                          f"{status}", status=str(status))
 
     def feasible(self, y: np.ndarray | tuple[float, float]) -> bool:
         """Whether the CM at ``y`` (m) admits static equilibrium."""

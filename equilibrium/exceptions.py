@@ -56,6 +56,15 @@ class InvalidParameter(EquilibriumError, ValueError):
         self.requirement = requirement
 
 
+class NotAPolygon(EquilibriumError, ValueError):
+    """Extremal points that do not span a polygon with non-empty interior (internal: the region
+    is then degenerate, a segment or a point)."""
+
+    def __init__(self, distinct_points: int):
+        super().__init__(f"support points do not span a polygon ({distinct_points} distinct)")
+        self.distinct_points = distinct_points
+
+
 class SolverError(EquilibriumError, RuntimeError):
     """Clarabel ended with a status the algorithms cannot interpret (e.g. a numerical error)."""
 

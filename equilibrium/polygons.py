@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .exceptions import NotAPolygon
+
 INSIDE = 0
 """Location code: the point is in the inner polygon (so in the region)."""
 IN_GAP = 1
@@ -86,6 +88,8 @@ class PolygonPair:
             self.area.append(self._triangle_area(j))
             self.uid.append(self._new_uid())
         self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray, int, int] | None = None
+        self.version = 0
+        """Incremented by every change of the polygons (a split or a closed triangle)."""
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -109,7 +113,7 @@ class PolygonPair:
             groups[0] = groups[-1] + groups[0]
             groups.pop()
         if len(groups) < 3:
-            raise ValueError("support points do not span a polygon")
+            raise NotAPolygon(len(groups))
         vertices = np.array([g[0].point for g in groups])
         apexes = np.zeros_like(vertices)
         for j, g in enumerate(groups):
@@ -145,6 +149,7 @@ class PolygonPair:
         self.wy[j] = 0.5 * (self.vy[j] + self.vy[k])
         self.area[j] = 0.0
         self._arrays = None
+        self.version += 1
 
     def edge_normal(self, j: int) -> tuple[float, float]:
         """Outward unit normal a_j of inner edge j (the direction of the next SOCP)."""
@@ -281,6 +286,7 @@ class PolygonPair:
         nvx, nvy = p1x + s * dx, p1y + s * dy
         theta = math.atan2(nvy - self.cy, nvx - self.cx)
         self._arrays = None
+        self.version += 1
         if k == 0 and theta < self.ang[0]:
             # v lands after the angular wrap: it becomes vertex 0.
             at, first, second = 0, j + 1, 0
@@ -303,9 +309,17 @@ class PolygonPair:
         self.area.insert(at, 0.0)
         self.uid.insert(at, self._new_uid())
 
-    def index_of(self, uid: int) -> int:
-        """Current index of the edge with identifier ``uid`` (ValueError if gone)."""
-        return self.uid.index(uid)
+    def index_of(self, uid: int) -> int | None:
+        """Current index of the edge with identifier ``uid`` (None if it was split)."""
+        try:
+            return self.uid.index(uid)
+        except ValueError:  # list.index: the only error it raises is "not in list"
+            return None
+
+    def triangles(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The outer triangles (v_j, w_j, v_{j+1}) as three N×2 arrays (m)."""
+        v = np.column_stack([self.vx, self.vy])
+        return v, np.column_stack([self.wx, self.wy]), np.roll(v, -1, axis=0)
 
 
 def polygon_area(vertices: np.ndarray) -> float:

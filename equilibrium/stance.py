@@ -203,8 +203,10 @@ class Stance:
         except json.JSONDecodeError as exn:
             raise StanceFileError(f"malformed JSON at line {exn.lineno} column {exn.colno}: "
                                   f"{exn.msg}", path=str(path)) from exn
-        except ValueError as exn:
+        except _NonFiniteConstant as exn:
             raise StanceFileError(str(exn), path=str(path)) from exn
+        except ValueError as exn:  # json.loads: e.g. an integer literal over Python's limit
+            raise StanceFileError(f"unreadable number: {exn}", path=str(path)) from exn
         return cls.from_dict(data, source=str(path))
 
     def save(self, path: str | Path) -> None:
@@ -218,5 +220,9 @@ class Stance:
         return cls(tuple(contacts), mass, tuple(gravity))  # type: ignore[arg-type]
 
 
+class _NonFiniteConstant(ValueError):
+    """NaN, Infinity or -Infinity in a stance file."""
+
+
 def _reject_constant(name: str) -> float:
-    raise ValueError(f"non-finite number {name} is not allowed")
+    raise _NonFiniteConstant(f"non-finite number {name} is not allowed")

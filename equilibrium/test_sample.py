@@ -28,9 +28,17 @@ from .approximation import (
 from .clarabel_solver import FeasibilitySolver
 from .exceptions import InvalidQuery
 from .friction_models import FrictionModel
-from .polygons import IN_GAP, INSIDE, OUTSIDE
+from .margins import (
+    ConvexLookup,
+    MarginBounds,
+    check_length,
+    erode,
+    signed_distance,
+    triangle_distances,
+)
+from .polygons import IN_GAP, INSIDE, OUTSIDE, distance_to_segment
 from .stance import Stance
-from .tolerances import DEFAULT_TEST_EPS
+from .tolerances import DEFAULT_MARGIN_ACCURACY, DEFAULT_TEST_EPS
 
 log = logging.getLogger(__name__)
 
@@ -38,10 +46,34 @@ MAX_ITERATIONS_PER_QUERY: int = 200
 """Safety net (SOCPs) for one query; Theorem 2 keeps real counts far below it. Reaching it
 falls back to one SOCP (8) for that query."""
 
+MAX_ITERATIONS_PER_MARGIN_QUERY: int = 2000
+"""Safety net (SOCPs) for one margin query (:meth:`TestSampleCache.contains` with a margin, or
+:meth:`TestSampleCache.margin`), which may refine every outer triangle the disc meets.
+Reaching it answers ``False`` (not certified) or returns the bounds reached so far."""
+
 
 def default_test_eps(stance: Stance) -> float:
     """TEST-SAMPLE's default ε (m²): DEFAULT_TEST_EPS, scaled by L² for stances under 1 m."""
     return DEFAULT_TEST_EPS * min(1.0, stance.length_scale ** 2)
+
+
+def default_margin_accuracy(stance: Stance) -> float:
+    """Default accuracy (m) of :meth:`TestSampleCache.margin`: DEFAULT_MARGIN_ACCURACY × L."""
+    return DEFAULT_MARGIN_ACCURACY * stance.length_scale
+
+
+class _Erosion:
+    """Y_inner and Y_outer eroded by one margin r, for O(log N) certificates; built from the
+    polygons of one :attr:`PolygonPair.version` (still sound, if less tight, after later
+    refinements: Y_inner only grows and Y_outer only shrinks)."""
+
+    __slots__ = ("built_at", "inner", "outer", "version")
+
+    def __init__(self, pair, r: float, built_at: int):
+        self.inner = ConvexLookup(erode(pair.inner_vertices(), r))
+        self.outer = ConvexLookup(erode(pair.outer_vertices(), r))
+        self.version = pair.version
+        self.built_at = built_at
 
 
 class TestSampleCache:
@@ -58,7 +90,9 @@ class TestSampleCache:
     Counters: ``queries``, ``hits`` (answered without an SOCP), ``updates`` (queries that
     needed SOCPs), ``declared`` (queries declared feasible by the ε rule), ``socps`` (all SOCPs,
     the three to five of the initialisation included), and ``update_log`` (α0 and SOCPs per
-    update, for Theorem 2).
+    update, for Theorem 2; plain queries only: a margin query may refine several triangles, to
+    which Theorem 2's per-triangle bound does not apply). Margin queries (:meth:`contains`
+    with ``margin``, :meth:`margin`) share the polygons and these counters with plain ones.
     """
 
     __test__ = False  # not a pytest test class
@@ -78,6 +112,7 @@ class TestSampleCache:
         self.solve_time = 0.0
         self._pair = self.approx.pair
         self._feasibility: FeasibilitySolver | None = None
+        self._erosions: dict[float, _Erosion] = {}
 
     # ------------------------------------------------------------------ properties
     @property
@@ -117,8 +152,21 @@ class TestSampleCache:
                 "refinements": self.refinements, "hit_rate": self.hit_rate}
 
     # ------------------------------------------------------------------ queries
-    def contains(self, point) -> bool:
-        """Whether the CM at horizontal position ``point`` = (x, y) (m) is in equilibrium."""
+    def contains(self, point, margin: float = 0.0) -> bool:
+        """Whether the CM at horizontal position ``point`` = (x, y) (m) is in equilibrium.
+
+        With ``margin`` = r > 0 (m): whether the whole disc of radius r around the point is
+        (certified to be) in the support region Y. Yes is certified by the point lying in
+        Y_inner eroded by r, no by it lying outside Y_outer eroded by r; otherwise the outer
+        triangles the disc meets are refined (nearest first, one SOCP (7) each, kept for
+        every later query) until one certificate holds. The ε rule applies as in Fig. 7: when
+        every triangle the disc still meets outside Y_inner has area ≤ ε, the answer is yes,
+        so a "yes" certifies that every point of the disc lies in Y or in an outer triangle of
+        area ≤ ε (exactly in Y for ε → 0); a "no" is always exact. ``margin = 0`` is the plain
+        test, at the plain cost. For degenerate regions (a segment or a point) and empty ones
+        every positive margin is answered ``False``; an unbounded region is replaced by its
+        intersection with the bounding box, whose sides then count as boundary.
+        """
         try:
             x = float(point[0])
             y = float(point[1])
@@ -126,6 +174,8 @@ class TestSampleCache:
             raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+        if margin:
+            return self._contains_margin(x, y, check_length(margin, "margin"))
         self.queries += 1
         pair = self._pair
         if pair is None:
@@ -141,11 +191,13 @@ class TestSampleCache:
 
     __contains__ = contains
 
-    def contains_many(self, points) -> np.ndarray:
+    def contains_many(self, points, margin: float = 0.0) -> np.ndarray:
         """Answer a batch of queries (k×2, m) in input order; returns a boolean array.
 
         Points inside Y_inner or outside Y_outer are decided in one vectorised pass; the rest
-        go one by one through TEST-SAMPLE's update, in input order.
+        go one by one through TEST-SAMPLE's update, in input order. With ``margin`` r > 0
+        (m), each answer is that of :meth:`contains` with that margin (the eroded polygons
+        decide most points in one vectorised pass).
         """
         try:
             pts = np.asarray(points, dtype=float)
@@ -158,6 +210,8 @@ class TestSampleCache:
             bad = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
             raise InvalidQuery(f"query {bad} is not finite: {pts[bad].tolist()}",
                                value=pts[bad])
+        if margin:
+            return self._contains_many_margin(pts, check_length(margin, "margin"))
         if self._pair is None:
             self.approx.initialize()
             self._pair = self.approx.pair
@@ -232,6 +286,179 @@ class TestSampleCache:
             self._feasibility = FeasibilitySolver(self.stance, self.approx.friction)
         self.fallbacks += 1
         return self._feasibility.feasible((x, y))
+
+    # ------------------------------------------------------------------ margins
+    def _erosion(self, r: float) -> _Erosion:
+        er = self._erosions.get(r)
+        pair = self._pair
+        assert pair is not None
+        if er is None or (er.version != pair.version
+                          and self.queries - er.built_at >= len(pair)):
+            # Rebuilding costs O(N): at most once per N queries (amortised O(1) per query);
+            # a stale erosion is still sound, the exact check below covers the rest.
+            if len(self._erosions) >= 64 and r not in self._erosions:
+                self._erosions.clear()
+            er = self._erosions[r] = _Erosion(pair, r, self.queries)
+        return er
+
+    def _certify(self, x: float, y: float, r: float) -> bool | None:
+        """Exact certificate with the current polygons: True, False, or None (undecided)."""
+        pair = self._pair
+        assert pair is not None
+        if signed_distance(pair.inner_vertices(), x, y) >= r:
+            return True
+        if signed_distance(pair.outer_vertices(), x, y) < r:
+            return False
+        return None
+
+    def _contains_margin(self, x: float, y: float, r: float) -> bool:
+        self.queries += 1
+        if self._pair is None:
+            self.approx.initialize()
+            self._pair = self.approx.pair
+            if self._pair is None:  # empty, a point or a segment: no disc fits
+                self.hits += 1
+                return False
+        er = self._erosion(r)
+        if er.inner.contains(x, y):
+            self.hits += 1
+            return True
+        if not er.outer.contains(x, y):
+            self.hits += 1
+            return False
+        if er.version != self._pair.version:
+            answer = self._certify(x, y, r)
+            if answer is not None:
+                self.hits += 1
+                return answer
+        return self._update_margin(x, y, r)
+
+    def _contains_many_margin(self, pts: np.ndarray, r: float) -> np.ndarray:
+        if self._pair is None:
+            self.approx.initialize()
+            self._pair = self.approx.pair
+        k = len(pts)
+        if self._pair is None:
+            self.queries += k
+            self.hits += k
+            return np.zeros(k, dtype=bool)
+        er = self._erosion(r)
+        yes = er.inner.contains_many(pts)
+        no = ~er.outer.contains_many(pts)
+        result = yes.copy()
+        undecided = np.flatnonzero(~yes & ~no)
+        self.queries += k - len(undecided)
+        self.hits += k - len(undecided)
+        for i in undecided:
+            result[i] = self._contains_margin(float(pts[i, 0]), float(pts[i, 1]), r)
+        return result
+
+    def _refinable(self, x: float, y: float, reach: float) -> int | None:
+        """The outer triangle of area > ε nearest to (x, y) among those closer than
+        ``reach`` (m), or None."""
+        pair = self._pair
+        assert pair is not None
+        a, w, b = pair.triangles()
+        dist = triangle_distances(x, y, a, w, b)
+        area = pair.areas()
+        candidates = (dist < reach) & (area > self.eps)
+        if not candidates.any():
+            return None
+        dist = np.where(candidates, dist, np.inf)
+        best = np.flatnonzero(dist == dist.min())
+        return int(best[np.argmax(area[best])])
+
+    def _update_margin(self, x: float, y: float, r: float) -> bool:
+        """Refine the outer triangles the disc D((x, y), r) meets until a certificate holds."""
+        start = time.perf_counter()
+        iterations = 0
+        while True:
+            answer = self._certify(x, y, r)
+            if answer is not None:
+                break
+            j = self._refinable(x, y, r)
+            if j is None:
+                self.declared += 1  # the ε rule: every triangle the disc meets is ≤ ε
+                answer = True
+                break
+            if iterations >= MAX_ITERATIONS_PER_MARGIN_QUERY:
+                log.warning("margin query (%g, %g, r=%g) not decided after %d SOCPs; "
+                            "answering not certified", x, y, r, iterations)
+                answer = False
+                break
+            self.approx.refine_edge(j)
+            iterations += 1
+        if iterations:
+            self.updates += 1
+            self.solve_time += time.perf_counter() - start
+        else:  # decided by the current polygons (the erosion was stale or on its boundary)
+            self.hits += 1
+        return answer
+
+    def margin(self, point, accuracy: float | None = None) -> MarginBounds:
+        """Certified bounds on the signed distance (m) from ``point`` to Y's boundary.
+
+        The signed distance d(y) is positive inside Y (the radius of the largest disc around
+        y inside Y), negative outside (minus the distance to Y). Since it grows with the set,
+        ``lower`` = d to Y_inner and ``upper`` = d to Y_outer bracket it; the outer triangles
+        nearest y (those within max(upper, −lower), where Y's nearest boundary point lies) are
+        refined until ``upper − lower ≤ accuracy`` (m, default
+        :func:`default_margin_accuracy`), or until all of them have area ≤ ε (the ε rule:
+        then ``converged`` is False; the bounds stay certified).
+
+        Special regions: empty → (−inf, −inf); degenerate (a segment or a point, no interior)
+        → d(y) = −dist(y, segment), bracketed within the degenerate-width tolerance, so a
+        point on the segment gets upper = 0; unbounded → the distance to the boundary of Y ∩
+        the bounding box.
+        """
+        try:
+            x = float(point[0])
+            y = float(point[1])
+        except (TypeError, ValueError, IndexError):
+            raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+        acc = (DEFAULT_MARGIN_ACCURACY * self.approx.length_scale if accuracy is None
+               else check_length(accuracy, "accuracy", allow_zero=False))
+        self.queries += 1
+        if self._pair is None:
+            self.approx.initialize()
+            self._pair = self.approx.pair
+        pair = self._pair
+        if pair is None:
+            self.hits += 1
+            seg = self.approx.segment
+            if seg is None:
+                return MarginBounds(-math.inf, -math.inf)
+            d = float(distance_to_segment(np.array([[x, y]]), seg[0], seg[-1])[0])
+            tol = self.approx.width_tolerance
+            return MarginBounds(-(d + tol), -max(d - tol, 0.0))
+        iterations = 0
+        converged = True
+        start = time.perf_counter()
+        while True:
+            lower = signed_distance(pair.inner_vertices(), x, y)
+            upper = signed_distance(pair.outer_vertices(), x, y)
+            lower = min(lower, upper)  # one shared vertex can differ by round-off
+            if upper - lower <= acc:
+                break
+            j = self._refinable(x, y, max(upper, -lower) + acc)
+            if j is None or iterations >= MAX_ITERATIONS_PER_MARGIN_QUERY:
+                converged = False
+                break
+            self.approx.refine_edge(j)
+            iterations += 1
+        if iterations:
+            self.updates += 1
+            self.solve_time += time.perf_counter() - start
+        else:
+            self.hits += 1
+        return MarginBounds(lower, upper, converged)
+
+    def margin_many(self, points, accuracy: float | None = None) -> list[MarginBounds]:
+        """:meth:`margin` for each of k×2 points, in input order."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        return [self.margin(p, accuracy) for p in pts]
 
     # ------------------------------------------------------------------ whole region
     def refine_to(self, eps: float) -> None:

@@ -51,3 +51,12 @@ least 1 m), centred on the contacts' centroid. Unbounded regions are computed in
 EXACT_AREA_FLOOR: float = 1e-18
 """Relative area (× length scale², m²) under which an outer triangle counts as closed when a
 region is projected exactly (polyhedral friction models, ε = 0)."""
+
+DEFAULT_MARGIN_ACCURACY: float = 1e-4
+"""Default accuracy of certified margin bounds, relative (× length scale, m): TestSampleCache.
+margin refines until upper − lower is at most this (0.1 mm for a stance of 1 m)."""
+
+MARGIN_POLYGON_SIDES: int = 16
+"""Sides N of the regular polygon circumscribing a disc of radius r, whose vertices (at r /
+cos(π/N) from its centre) SocpPerQuery tests with one SOCP (8) each to certify a margin:
+conservative by the factor 1/cos(π/N) (2 % for N = 16) on r."""

@@ -138,4 +138,137 @@ def contacts_have_no_force_limits(stance: Stance) -> bool:
     return all(c.max_normal_force is None for c in stance.contacts)
 
 
-__all__ = ["lp_extremal", "lp_feasible", "paper_extremal", "paper_feasible", "skew"]
+_FAILED = np.array([math.nan, math.nan])
+"""What :meth:`PaperSupport.extremal` returns when the solver stops early in a direction."""
+
+
+class PaperSupport:
+    """Support function h(a) = max aᵀy over the region ∩ box, second formulation, with one
+    Clarabel solver reused for every direction (only q changes)."""
+
+    def __init__(self, stance: Stance, box: float):
+        A, b, cones, nv, n3 = _paper_socp(stance, True, box=box)
+        # Forces in units of the weight W (the cones are homogeneous; rows with a force are
+        # divided by W): with forces in newtons, Clarabel's "Solved" can be millimetres off.
+        weight = stance.weight
+        A = A.copy()
+        b = b.copy()
+        A[:, :n3] *= weight
+        rows = np.any(A[:, :n3] != 0.0, axis=1)
+        A[rows] /= weight
+        b[rows] /= weight
+        self.nv, self.n3 = nv, n3
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+        self._q = np.zeros(nv)
+        self._solver = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), self._q,
+                                              sp.csc_matrix(A), b, cones, settings)
+
+    def extremal(self, direction) -> np.ndarray | None:
+        """The extremal point in ``direction`` (None if the region is empty, NaNs if the solver
+        stopped early: leaving out a direction keeps both bounds valid)."""
+        self._q[:] = 0.0
+        self._q[self.n3:] = -np.asarray(direction, dtype=float)
+        self._solver.update(q=self._q)
+        sol = self._solver.solve()
+        if sol.status == clarabel.SolverStatus.Solved:  # "almost" can be mm off (unscaled)
+            return np.asarray(sol.x)[self.n3:].copy()
+        if sol.status in (clarabel.SolverStatus.PrimalInfeasible,
+                          clarabel.SolverStatus.AlmostPrimalInfeasible):
+            return None
+        return _FAILED
+
+
+def _hull_ccw(points: np.ndarray) -> np.ndarray:
+    """Convex hull by gift wrapping (written here, not equilibrium's monotone chain)."""
+    pts = np.unique(np.round(points, 12), axis=0)
+    if len(pts) < 3:
+        return pts
+    start = int(np.lexsort((pts[:, 1], pts[:, 0]))[0])
+    hull, cur = [], start
+    while True:
+        hull.append(cur)
+        cand = (cur + 1) % len(pts)
+        for k in range(len(pts)):
+            d1, d2 = pts[cand] - pts[cur], pts[k] - pts[cur]
+            cr = d1[0] * d2[1] - d1[1] * d2[0]
+            if cr < 0 or (cr == 0 and d2 @ d2 > d1 @ d1):
+                cand = k
+        cur = cand
+        if cur == start or len(hull) > len(pts):
+            break
+    return pts[hull]
+
+
+def _dist_to_polygon(y: np.ndarray, poly: np.ndarray) -> float:
+    """Distance from y to the (filled) convex CCW polygon ``poly`` (0 inside)."""
+    best = math.inf
+    inside = True
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        d = q - p
+        if d[0] * (y[1] - p[1]) - d[1] * (y[0] - p[0]) < 0:
+            inside = False
+        dd = d @ d
+        s = 0.0 if dd == 0 else min(1.0, max(0.0, (y - p) @ d / dd))
+        best = min(best, float(np.linalg.norm(y - p - s * d)))
+    return 0.0 if inside else best
+
+
+def independent_margin_bounds(stance: Stance, y, box: float,
+                              directions: int = 256) -> tuple[float, float] | None:
+    """Bounds on the signed distance from y to the region's boundary (positive inside) from
+    ``directions`` support-function SOCPs h(a) of the second formulation (None if empty).
+
+    Upper bound: the region lies in every half-plane aᵀz ≤ h(a); inside, the distance to the
+    boundary is at most min_a (h(a) − aᵀy); outside, at least max_a (aᵀy − h(a)), so minus
+    that is an upper bound. Lower bound: the polygon P of the extremal points lies in the
+    region: inside P, the distance to P's boundary (min over its edge lines); outside P, minus
+    the distance to P.
+    """
+    oracle = PaperSupport(stance, box)
+    y = np.asarray(y, dtype=float)
+    pts, gaps = [], []
+    for k in range(directions):
+        a = np.array([math.cos(2 * math.pi * k / directions),
+                      math.sin(2 * math.pi * k / directions)])
+        v = oracle.extremal(a)
+        if v is None:
+            return None
+        if np.isnan(v).any():
+            continue
+        pts.append(v)
+        gaps.append(float(a @ v - a @ y))
+    hmin = min(gaps)
+    upper = hmin if hmin >= 0 else -_outside_lower(gaps)
+    poly = _hull_ccw(np.array(pts))
+    if len(poly) < 3:
+        lower = -_dist_to_polygon(y, poly) if len(poly) else -math.inf
+        if len(poly) == 2:
+            p, q = poly
+            d = q - p
+            s = min(1.0, max(0.0, (y - p) @ d / (d @ d)))
+            lower = -float(np.linalg.norm(y - p - s * d))
+        elif len(poly) == 1:
+            lower = -float(np.linalg.norm(y - poly[0]))
+        return lower, upper
+    dist = _dist_to_polygon(y, poly)
+    if dist > 0:
+        return -dist, upper
+    edge = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        d = q - p
+        edge.append((d[0] * (y[1] - p[1]) - d[1] * (y[0] - p[0])) / np.linalg.norm(d))
+    return float(min(edge)), upper
+
+
+def _outside_lower(gaps: list[float]) -> float:
+    """Outside: distance ≥ the largest violation of a supporting half-plane."""
+    return max(-g for g in gaps)
+
+
+__all__ = ["PaperSupport", "independent_margin_bounds", "lp_extremal", "lp_feasible",
+           "paper_extremal", "paper_feasible", "skew"]

@@ -1,0 +1,79 @@
+"""``stanceplan robots`` and ``scenario``: the robots and the planning scenarios."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from .common import _Parser
+
+
+def add_robot_parsers(sub, epilog: str) -> None:
+    """The ``robots`` and ``scenario`` subcommands' parsers."""
+    sub.add_parser("robots", help="list the robots and their limbs",
+                   description="List the robots robots.load() knows, with their limbs "
+                   "(end-effector frames used as point contacts) and masses.", epilog=epilog)
+    scenario = sub.add_parser("scenario", help="inspect scenarios",
+                              description="Inspect planning scenarios.", epilog=epilog)
+    scen_sub = scenario.add_subparsers(dest="scenario_command", metavar="ACTION",
+                                       parser_class=_Parser)
+    scen_sub.required = True
+    show = scen_sub.add_parser("show", help="print a scenario and check its start stance",
+                               description="Print a scenario's robot, holds and start stance, "
+                               "and check that the start stance has a feasible configuration "
+                               "(closure, joint limits, no collision, CM in the support region).")
+    show.add_argument("scenario", help="a shipped scenario name or a .toml/.json file")
+    show.add_argument("--holds", action="store_true", help="list every hold")
+    scen_sub.add_parser("list", help="list the shipped scenarios")
+
+
+
+def cmd_robots(args: argparse.Namespace) -> int:
+    """``stanceplan robots``."""
+    from robots import CATALOG, load
+
+    for name in sorted(CATALOG):
+        robot = load(name)
+        limbs = ", ".join(f"{limb} ({frame})" for limb, frame in robot.limbs.items())
+        print(f"{name}: {CATALOG[name].description}; {robot.n_joints} joints, "
+              f"{robot.mass:.2f} kg; limbs: {limbs}")
+    return 0
+
+
+def cmd_scenario(args: argparse.Namespace) -> int:
+    """``stanceplan scenario show|list``."""
+    from robots import available_scenarios, find_start_configuration, load_scenario
+
+    if args.scenario_command == "list":
+        for name in available_scenarios():
+            sc = load_scenario(name)
+            print(f"{name}: {sc.description}")
+        return 0
+    sc = load_scenario(args.scenario)
+    robot = sc.robot()
+    print(f"scenario: {sc.name}" + (f" ({sc.source})" if sc.source else ""))
+    if sc.description:
+        print(f"  {sc.description}")
+    print(f"robot: {robot.name} ({robot.mass:.2f} kg, limbs {', '.join(robot.limbs)})")
+    print(f"terrain: {len(sc.terrain.holds)} holds, {len(sc.terrain.boxes)} obstacles")
+    if args.holds:
+        for i, h in enumerate(sc.terrain.holds):
+            print(f"  hold {i} {h.name}: position {np.round(h.position, 3).tolist()}, normal "
+                  f"{np.round(h.normal, 3).tolist()}, friction {h.friction:.2f}")
+    print("start stance:")
+    for limb, hold in sc.start_stance.items():
+        h = sc.terrain.holds[hold]
+        print(f"  {limb} on hold {hold} {h.name}: {np.round(h.position, 3).tolist()}, "
+              f"μ = {h.friction:.2f}")
+    goal = sc.goal
+    if goal.kind == "hold":
+        print(f"goal: {goal.limb} on hold {goal.hold}")
+    else:
+        print(f"goal: CM in [{list(goal.cm_min)}, {list(goal.cm_max)}]")
+    q, report = find_start_configuration(sc)
+    print(f"start configuration: feasible (contact error {report.closure_error:.1e} m, "
+          f"CM {np.round(report.cm, 3).tolist()} in the support region, no collision)")
+    print("q = " + json.dumps(np.round(q, 6).tolist()))
+    return 0
