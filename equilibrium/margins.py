@@ -291,3 +291,80 @@ class ConvexLookup:
         b = self._v[(j + 1) % n]
         return ((b[:, 0] - a[:, 0]) * (pts[:, 1] - a[:, 1])
                 - (b[:, 1] - a[:, 1]) * (pts[:, 0] - a[:, 0])) >= 0.0
+
+
+class ErosionPair:
+    """Y_inner and Y_outer eroded by one r, located by one angle around a common centre.
+
+    ``locate(x, y)`` returns True (certified inside: in the eroded inner polygon), False
+    (certified not: outside the eroded outer one) or None. The centre lies inside the eroded
+    inner polygon when it is not empty (so inside the eroded outer one, which contains it),
+    else inside the eroded outer polygon.
+    """
+
+    __slots__ = ("cx", "cy", "inner", "outer")
+
+    def __init__(self, inner: np.ndarray, outer: np.ndarray):
+        inner = np.asarray(inner, dtype=float).reshape(-1, 2)
+        outer = np.asarray(outer, dtype=float).reshape(-1, 2)
+        ref = inner if len(inner) >= 3 else outer
+        if len(ref) >= 3:
+            self.cx, self.cy = float(ref[:, 0].mean()), float(ref[:, 1].mean())
+        else:
+            self.cx = self.cy = 0.0
+        self.inner = self._table(inner)
+        self.outer = self._table(outer)
+
+    def _table(self, v: np.ndarray):
+        if len(v) < 3:
+            return None
+        ang = np.arctan2(v[:, 1] - self.cy, v[:, 0] - self.cx)
+        order = np.roll(np.arange(len(v)), -int(np.argmin(ang)))
+        v = v[order]
+        return (ang[order].tolist(), v[:, 0].tolist(), v[:, 1].tolist(), ang[order], v)
+
+    def locate(self, x: float, y: float) -> bool | None:
+        """True, False or None (see the class docstring)."""
+        outer = self.outer
+        if outer is None:
+            return False
+        theta = math.atan2(y - self.cy, x - self.cx)
+        ang, vx, vy = outer[0], outer[1], outer[2]
+        j = bisect_right(ang, theta) - 1
+        k = j + 1 if j + 1 < len(ang) else 0
+        ax, ay = vx[j], vy[j]
+        if (vx[k] - ax) * (y - ay) - (vy[k] - ay) * (x - ax) < 0.0:
+            return False
+        inner = self.inner
+        if inner is None:
+            return None
+        ang, vx, vy = inner[0], inner[1], inner[2]
+        j = bisect_right(ang, theta) - 1
+        k = j + 1 if j + 1 < len(ang) else 0
+        ax, ay = vx[j], vy[j]
+        if (vx[k] - ax) * (y - ay) - (vy[k] - ay) * (x - ax) >= 0.0:
+            return True
+        return None
+
+    def locate_many(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`locate`: (certified yes, certified no) boolean arrays."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        k = len(pts)
+        if self.outer is None:
+            return np.zeros(k, dtype=bool), np.ones(k, dtype=bool)
+        theta = np.arctan2(pts[:, 1] - self.cy, pts[:, 0] - self.cx)
+        no = ~self._inside(self.outer, pts, theta)
+        yes = (self._inside(self.inner, pts, theta) & ~no if self.inner is not None
+               else np.zeros(k, dtype=bool))
+        return yes, no
+
+    @staticmethod
+    def _inside(table, pts: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        ang, v = table[3], table[4]
+        n = len(v)
+        j = np.searchsorted(ang, theta, side="right") - 1
+        j[j < 0] = n - 1
+        a = v[j]
+        b = v[(j + 1) % n]
+        return ((b[:, 0] - a[:, 0]) * (pts[:, 1] - a[:, 1])
+                - (b[:, 1] - a[:, 1]) * (pts[:, 0] - a[:, 0])) >= 0.0

@@ -29,7 +29,7 @@ from .clarabel_solver import FeasibilitySolver
 from .exceptions import InvalidQuery
 from .friction_models import FrictionModel
 from .margins import (
-    ConvexLookup,
+    ErosionPair,
     MarginBounds,
     check_length,
     erode,
@@ -67,13 +67,21 @@ class _Erosion:
     polygons of one :attr:`PolygonPair.version` (still sound, if less tight, after later
     refinements: Y_inner only grows and Y_outer only shrinks)."""
 
-    __slots__ = ("built_at", "inner", "outer", "version")
+    __slots__ = ("built_at", "locate", "locate_many", "r", "version")
 
     def __init__(self, pair, r: float, built_at: int):
-        self.inner = ConvexLookup(erode(pair.inner_vertices(), r))
-        self.outer = ConvexLookup(erode(pair.outer_vertices(), r))
+        lookup = ErosionPair(erode(pair.inner_vertices(), r), erode(pair.outer_vertices(), r))
+        self.locate = lookup.locate
+        self.locate_many = lookup.locate_many
         self.version = pair.version
         self.built_at = built_at
+        self.r = r
+
+
+REBUILD_QUERIES: int = 4
+"""A stale erosion (the polygons were refined since it was built) is rebuilt, at O(N) cost,
+only after this many queries per polygon vertex N (amortised O(1) per query); until then the
+queries it cannot decide are checked against the current polygons directly."""
 
 
 class TestSampleCache:
@@ -113,6 +121,7 @@ class TestSampleCache:
         self._pair = self.approx.pair
         self._feasibility: FeasibilitySolver | None = None
         self._erosions: dict[float, _Erosion] = {}
+        self._last_erosion: _Erosion | None = None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -175,7 +184,9 @@ class TestSampleCache:
         if not (math.isfinite(x) and math.isfinite(y)):
             raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
         if margin:
-            return self._contains_margin(x, y, check_length(margin, "margin"))
+            if not (margin.__class__ is float and 0.0 < margin < math.inf):
+                margin = check_length(margin, "margin")
+            return self._contains_margin(x, y, margin)
         self.queries += 1
         pair = self._pair
         if pair is None:
@@ -289,16 +300,17 @@ class TestSampleCache:
 
     # ------------------------------------------------------------------ margins
     def _erosion(self, r: float) -> _Erosion:
-        er = self._erosions.get(r)
+        er = self._last_erosion
+        if er is None or er.r != r:
+            er = self._erosions.get(r)
         pair = self._pair
         assert pair is not None
         if er is None or (er.version != pair.version
-                          and self.queries - er.built_at >= len(pair)):
-            # Rebuilding costs O(N): at most once per N queries (amortised O(1) per query);
-            # a stale erosion is still sound, the exact check below covers the rest.
+                          and self.queries - er.built_at >= REBUILD_QUERIES * len(pair)):
             if len(self._erosions) >= 64 and r not in self._erosions:
                 self._erosions.clear()
             er = self._erosions[r] = _Erosion(pair, r, self.queries)
+        self._last_erosion = er
         return er
 
     def _certify(self, x: float, y: float, r: float) -> bool | None:
@@ -319,13 +331,13 @@ class TestSampleCache:
             if self._pair is None:  # empty, a point or a segment: no disc fits
                 self.hits += 1
                 return False
-        er = self._erosion(r)
-        if er.inner.contains(x, y):
+        er = self._last_erosion
+        if er is None or er.r != r or er.version != self._pair.version:
+            er = self._erosion(r)
+        answer = er.locate(x, y)
+        if answer is not None:
             self.hits += 1
-            return True
-        if not er.outer.contains(x, y):
-            self.hits += 1
-            return False
+            return answer
         if er.version != self._pair.version:
             answer = self._certify(x, y, r)
             if answer is not None:
@@ -343,8 +355,7 @@ class TestSampleCache:
             self.hits += k
             return np.zeros(k, dtype=bool)
         er = self._erosion(r)
-        yes = er.inner.contains_many(pts)
-        no = ~er.outer.contains_many(pts)
+        yes, no = er.locate_many(pts)
         result = yes.copy()
         undecided = np.flatnonzero(~yes & ~no)
         self.queries += k - len(undecided)
