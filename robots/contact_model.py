@@ -105,7 +105,7 @@ class ContactGeometry:
 
     def target_rotation(self, hold: Hold) -> np.ndarray:
         """The end frame's orientation a surface contact imposes on this hold."""
-        return hold_frame(hold.normal, getattr(hold, "yaw", 0.0))
+        return hold_frame(hold.normal, hold.yaw)
 
     def world_points(self, hold: Hold) -> np.ndarray:
         """The contact points of eq. (6) on this hold (k × 3, world, m): the hold's position for
@@ -114,6 +114,12 @@ class ContactGeometry:
             return hold.r[None, :]
         R = self.target_rotation(hold)
         return (self.local_points - self.centre) @ R.T + hold.r
+
+    def fits(self, hold: Hold) -> bool:
+        """Whether the contact lies inside the hold's patch (always, without a patch)."""
+        if hold.patch is None:
+            return True
+        return bool(np.all(hold.patch_contains(self.world_points(hold))))
 
     def contacts(self, hold: Hold) -> list[Contact]:
         """The frictional point contacts of eq. (6) this contact makes on the hold. A surface's

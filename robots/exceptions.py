@@ -82,3 +82,18 @@ class TerrainError(RobotError, ValueError):
     def __init__(self, message: str, *, field: str | None = None, value: object = None):
         self.field, self.value = field, value
         super().__init__(message)
+
+
+class ContactDoesNotFit(RobotError, ValueError):
+    """A surface contact's corners do not lie inside its hold's patch (a sole too large for a
+    stair tread, say).
+
+    Attributes:
+        limb: the limb.
+        hold: the hold (index or name).
+    """
+
+    def __init__(self, limb: str, hold: object, message: str = ""):
+        self.limb, self.hold = limb, hold
+        super().__init__(message or f"the contact of {limb} does not fit in the patch of hold "
+                                    f"{hold!r}")

@@ -22,7 +22,7 @@ import pinocchio as pin
 from equilibrium import Stance
 
 from .contact_model import ContactGeometry
-from .exceptions import UnknownLimb
+from .exceptions import ContactDoesNotFit, UnknownLimb
 from .robot import Robot
 from .terrain import Hold, Terrain
 
@@ -87,6 +87,9 @@ class StanceKinematics:
         self.holds: list[Hold] = [terrain.hold(c.hold) for c in self.contacts]
         self.geometry: list[ContactGeometry] = [robot.contact_geometry[c.limb]
                                                 for c in self.contacts]
+        for c, g, h in zip(self.contacts, self.geometry, self.holds, strict=True):
+            if not g.fits(h):
+                raise ContactDoesNotFit(c.limb, h.name or c.hold)
         self.targets = np.array([g.target_position(h) for g, h in
                                  zip(self.geometry, self.holds, strict=True)]).reshape(-1, 3)
         self.target_rotations = [g.target_rotation(h) if g.is_surface else None

@@ -11,7 +11,8 @@ from .terrain import Terrain
 
 def candidate_holds(robot: Robot, terrain: Terrain, q: np.ndarray, limb: str,
                     exclude: set[int] | None = None, margin: float = 0.0) -> list[int]:
-    """Holds within the limb's reach of its root joint at q (a necessary condition)."""
+    """Holds within the limb's reach of its root joint at q (a necessary condition) on which
+    its contact fits (a sole inside the hold's patch)."""
     robot.limb_frame(limb)
     robot.limb_positions(q)  # forward kinematics into robot.data
     root = robot.data.oMi[robot.limb_roots[limb]].translation
@@ -19,7 +20,9 @@ def candidate_holds(robot: Robot, terrain: Terrain, q: np.ndarray, limb: str,
     H = np.array([h.position for h in terrain.holds])
     d = np.linalg.norm(H - root, axis=1)
     exclude = exclude or set()
-    return [int(i) for i in np.argsort(d) if d[i] <= reach and int(i) not in exclude]
+    geometry = robot.contact_geometry[limb]
+    return [int(i) for i in np.argsort(d) if d[i] <= reach and int(i) not in exclude
+            and geometry.fits(terrain.holds[int(i)])]
 
 
 def reachable_holds(robot: Robot, terrain: Terrain, contacts: dict[str, int], q: np.ndarray,

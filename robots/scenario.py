@@ -190,6 +190,11 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
               for limb, v in stance_raw.items()}
     if len(set(stance.values())) != len(stance):
         raise _fail("two limbs on the same hold", path, "start.stance")
+    for limb, h in stance.items():
+        if not robot.contact_geometry[limb].fits(terrain.holds[h]):
+            raise _fail(f"the {robot.contact_geometry[limb].kind} contact of {limb} does not fit "
+                        f"in the patch of hold {terrain.holds[h].name or h!r}", path,
+                        f"start.stance.{limb}")
     goal_raw = _check_keys(data["goal"], _GOAL, "goal", path)
     if "limb" in goal_raw or "hold" in goal_raw:
         if "limb" not in goal_raw or "hold" not in goal_raw:
