@@ -311,16 +311,17 @@ class StancePlanner:
             self.stats.one_step_failures += 1
         return res.path
 
-    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray
-                ) -> np.ndarray | None:
+    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray,
+                rise: float = 0.0) -> np.ndarray | None:
         """A configuration of ``contacts`` (``limb`` free) near x with ``limb``'s contact
         feature :func:`swing_clearance` away from ``hold``, along the mean of the hold's normal
-        and the direction from the hold to the robot's base, valid for ``contacts``."""
+        and the direction from the hold to the robot's base, and ``rise`` (m) higher, valid for
+        ``contacts``."""
         h = self.terrain.hold(hold)
         up = h.nu + _unit(x[:3] - h.r)
         up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
-        virtual = Hold(tuple(h.r + swing_clearance(self.robot, limb) * up), tuple(h.normal),
-                       h.friction, yaw=h.yaw, name="lifted")
+        lifted = h.r + swing_clearance(self.robot, limb) * up + np.array([0.0, 0.0, rise])
+        virtual = Hold(tuple(lifted), tuple(h.normal), h.friction, yaw=h.yaw, name="lifted")
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
         kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
         res = project(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
@@ -343,12 +344,16 @@ class StancePlanner:
             self.stats.one_step_calls += 1
             return direct.path
         t0 = time.perf_counter()
+        # Both waypoints as high as the higher hold's, so that the swing between them clears
+        # a step or a ledge.
+        z_down = self.terrain.hold(touch_down).position[2]
+        z_off = z_down if lift_off is None else self.terrain.hold(lift_off).position[2]
         waypoints = [a]
         if lift_off is not None:
-            lifted = self._lifted(contacts, limb, lift_off, a)
+            lifted = self._lifted(contacts, limb, lift_off, a, max(0.0, z_down - z_off))
             if lifted is not None:
                 waypoints.append(lifted)
-        landing = self._lifted(contacts, limb, touch_down, b)
+        landing = self._lifted(contacts, limb, touch_down, b, max(0.0, z_off - z_down))
         self.stats.time_sampling += time.perf_counter() - t0
         if landing is not None and len(waypoints) + (lift_off is None) == 2:
             waypoints += [landing, b]

@@ -304,7 +304,9 @@ def test_quick_run_of_the_shipped_planning_benchmark(tmp_path):
     assert all(r["status"] in ("found", "not_found") for r in rows), [r["message"] for r in rows]
     assert all(r["validity_checks"] > 0 for r in rows)
     by = {r["equilibrium"]: r for r in rows}
-    assert by["socp"]["socps_per_query"] == pytest.approx(1.0)
+    # One SOCP (8) at the CM, and the 16-gon around the margin's disc when the CM passes.
+    from equilibrium.baselines import MARGIN_POLYGON_SIDES
+    assert 1.0 <= by["socp"]["socps_per_query"] <= 1.0 + MARGIN_POLYGON_SIDES
     assert by["test-sample"]["socps_per_query"] < 0.1
     assert by["polygon"]["socps"] == 0 and by["polygon"]["hit_rate"] == 1.0
     result = write_report(tmp_path)
