@@ -84,32 +84,44 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / n if n > 0 else v
 
 
+ADVANCE_PER_REACH: float = 1.0 / 8.0
+"""CM progress one stance change typically makes, as a fraction (dimensionless) of the robot's
+median limb reach (hip to foot): 5.4 cm for the climber, 10 cm for HyQ and TALOS's legs."""
+
+
+def typical_advance(robot: Robot) -> float:
+    """CM progress (m) one stance change typically makes: ADVANCE_PER_REACH × median reach."""
+    return ADVANCE_PER_REACH * float(np.median(list(robot.limb_reach.values())))
+
+
 @dataclass
 class GoalHeuristic:
     """h(node): distance still to cover, in stance changes.
 
     For a CM goal: the distance (m) from the CM to the goal box divided by ``advance`` (m of
-    CM progress one stance change typically makes). For a hold goal: the distance from the
-    limb's end-effector to the goal hold divided by ``advance``, plus 1 while the limb is not
-    on it. ``weight`` multiplies h in f = g + weight·h (weight > 1: greedier).
+    CM progress one stance change typically makes; by default :func:`typical_advance` of the
+    robot). For a hold goal: the distance from the limb's end-effector to the goal hold divided
+    by ``advance``, plus 1 while the limb is not on it. ``weight`` multiplies h in
+    f = g + weight·h (weight > 1: greedier).
     """
 
     goal: Goal
-    advance: float = 0.05
+    advance: float | None = None
     weight: float = 4.0
 
     def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
+        advance = self.advance if self.advance is not None else typical_advance(robot)
         if self.goal.kind == "cm":
             com = robot.com(q)
             lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
             gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
-            return float(np.linalg.norm(gap)) / self.advance
+            return float(np.linalg.norm(gap)) / advance
         assert self.goal.limb is not None and self.goal.hold is not None
         if contacts.get(self.goal.limb) == self.goal.hold:
             return 0.0
         p = robot.limb_positions(q)[self.goal.limb]
         d = float(np.linalg.norm(p - terrain.hold(self.goal.hold).r))
-        return d / self.advance + 1.0
+        return d / advance + 1.0
 
 
 @dataclass
