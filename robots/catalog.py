@@ -51,6 +51,9 @@ class RobotSpec:
         return self.data_folder() / self.srdf if self.srdf else None
 
 
+_TALOS_SOLE_Z = -0.00045
+"""Height (m) of TALOS's sole face in its sole frame: the ankle mesh's lowest vertex."""
+
 _TALOS_FINGERTIPS = ((0.0475, 0.0466, -0.1516), (-0.0165, 0.0466, -0.1516),
                      (-0.0155, -0.0466, -0.1516))
 """TALOS's fingertips in its gripper frame (m), counter-clockwise about +z."""
@@ -79,13 +82,15 @@ CATALOG: dict[str, RobotSpec] = {
                   "standing", description="ODRI Solo-12 quadruped (2.5 kg)"),
         RobotSpec("talos", "talos_data/robots/talos_reduced.urdf", "talos_data/srdf/talos.srdf",
                   # Flat soles: the footprint of the ankle link's collision mesh (its vertices
-                  # within 1 mm of the sole plane), in the sole frame. Hands press with the three
-                  # fingertips of the closed gripper (the lowest vertex of each fingertip's
-                  # mesh, 15 cm beyond the gripper's base): a surface contact, since with a
-                  # single fingertip as a point contact the two others, 6–9 cm away, would
-                  # touch the wall too.
-                  {"left_foot": rectangle("left_sole_link", (-0.103, 0.092), (-0.055, 0.062)),
-                   "right_foot": rectangle("right_sole_link", (-0.103, 0.092), (-0.062, 0.055)),
+                  # within 1 mm of its lowest one), in the sole frame, at the lowest vertex's
+                  # height. Hands press with the three fingertips of the closed gripper (the
+                  # lowest vertex of each fingertip's mesh, 15 cm beyond the gripper's base): a
+                  # surface contact, since with a single fingertip as a point contact the two
+                  # others, 6–9 cm away, would touch the wall too.
+                  {"left_foot": rectangle("left_sole_link", (-0.103, 0.092), (-0.055, 0.062),
+                                          _TALOS_SOLE_Z),
+                   "right_foot": rectangle("right_sole_link", (-0.103, 0.092), (-0.062, 0.055),
+                                           _TALOS_SOLE_Z),
                    "left_hand": ContactGeometry("gripper_left_base_link", _TALOS_FINGERTIPS),
                    "right_hand": ContactGeometry("gripper_right_base_link", _TALOS_FINGERTIPS)},
                   "half_sitting", description="PAL TALOS humanoid, hands and feet (90 kg)"),
