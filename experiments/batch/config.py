@@ -11,7 +11,7 @@ Format (only ``[grid]`` is required; every other table and key is optional)::
                                         # paths: from the batch file's folder)
     seeds = [1, 2, 3]                   # or {first = 1, count = 10}; 1 ≤ seed < 2**32
     equilibrium = ["test-sample", "socp", "project", "polygon", "linear"]
-    planners = ["KPIECE1", "RRTConnect"]   # OMPL planners for one-step motions
+    planners = ["KPIECE1", "RRTConnect"]   # OMPL planners for one-step motions (default KPIECE1)
     time_limit = 60                     # s per search; a list makes it a grid dimension
 
     [settings]                          # planner.PlannerSettings fields; a list sweeps them
@@ -56,7 +56,7 @@ QUICK_TIME_LIMIT: float = 5.0
 _TOP = {"batch", "grid", "settings", "run"}
 _BATCH = {"name", "description"}
 _GRID = {"scenarios", "seeds", "equilibrium", "planners", "time_limit"}
-_GRID_REQUIRED = ("scenarios", "seeds", "equilibrium", "planners", "time_limit")
+_GRID_REQUIRED = ("scenarios", "seeds", "equilibrium", "time_limit")
 _RUN = {"verify", "timeout"}
 _SETTINGS_EXCLUDED = {"time_limit", "seed", "equilibrium", "planner"}  # grid dimensions
 
@@ -251,7 +251,8 @@ def load_batch(path: str | Path) -> BatchConfig:
         data[s] = scenario.source_data()
     backends = _names(grid["equilibrium"], "grid.equilibrium", spath, list(BACKENDS),
                       "equilibrium backend")
-    planners = _names(grid["planners"], "grid.planners", spath, list(PLANNERS), "planner")
+    planners = _names(grid.get("planners", ["KPIECE1"]), "grid.planners", spath, list(PLANNERS),
+                      "planner")
     limits = tuple(_positive(v, "grid.time_limit", spath)
                    for v in _list(grid["time_limit"], "grid.time_limit", spath))
     _no_repeats(limits, "grid.time_limit", spath)
