@@ -17,6 +17,7 @@ from planner import (
     plan_one_step,
     verify_plan,
 )
+from planner.plan import Plan
 from robots import Goal, find_start_configuration, load_scenario, project, region_target
 from robots.kinematics import PROJECTION_TOLERANCE
 
@@ -90,6 +91,11 @@ def test_a_short_multi_step_plan_is_found_and_verified(wall, tmp_path):
     assert plan.stance_changes >= 2
     report = verify_plan(plan)
     assert report.ok, report.failures[:5]
+    # Made with the default 1 cm margin, the plan fails verification against a larger one.
+    assert plan.margin == pytest.approx(0.01)
+    strict = Plan.from_dict({**plan.to_dict(), "margin": 0.2})
+    strict_report = verify_plan(strict)
+    assert not strict_report.ok and strict_report.count("margin") > 0
     eq = result.stats["equilibrium"]
     # Most CM queries need no SOCP (margin queries refine a little more than plain ones).
     assert eq["hits"] > 0.5 * eq["lookups"]

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from equilibrium import convex_hull, polygon_area, project as project_region
+from equilibrium import convex_hull, polygon_area
+from equilibrium import project as project_region
 from robots import (
     CollisionChecker,
     Hold,
@@ -52,7 +53,7 @@ def test_a_point_contact_puts_its_foot_sphere_on_the_hold():
     robot, kin, contacts, q, terrain = standing("climber", flat_ground(0, spacing=0.1))
     radius = robot.contact_geometry["fl"].radius
     assert radius == pytest.approx(0.02)  # from the collision sphere of fl_foot
-    for limb, p in robot.limb_positions(q).items():
+    for p in robot.limb_positions(q).values():
         assert p[2] == pytest.approx(radius, abs=1e-6)  # centre one radius above the ground
 
 
