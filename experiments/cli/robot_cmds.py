@@ -30,13 +30,23 @@ def add_robot_parsers(sub, epilog: str) -> None:
 
 
 
+def _contact_words(geometry) -> str:
+    """"fl_foot, point, sphere r = 0.020 m" / "left_sole_link, surface of 4 corners"."""
+    if geometry.is_surface:
+        return f"{geometry.frame}, surface of {len(geometry.points)} corners"
+    if geometry.radius:
+        return f"{geometry.frame}, point, sphere r = {geometry.radius:.3f} m"
+    return f"{geometry.frame}, point"
+
+
 def cmd_robots(args: argparse.Namespace) -> int:
     """``stanceplan robots``."""
     from robots import CATALOG, load
 
     for name in sorted(CATALOG):
         robot = load(name)
-        limbs = ", ".join(f"{limb} ({frame})" for limb, frame in robot.limbs.items())
+        limbs = ", ".join(f"{limb} ({_contact_words(robot.contact_geometry[limb])})"
+                          for limb in robot.limbs)
         print(f"{name}: {CATALOG[name].description}; {robot.n_joints} joints, "
               f"{robot.mass:.2f} kg; limbs: {limbs}")
     return 0
