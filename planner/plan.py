@@ -153,8 +153,8 @@ def parse_limb(spec: Any, key: str, where: str | None = None) -> LimbContact:
         if not _ccw_convex(pts[:, :2]):
             raise PlanFileError(f"{key}.points: a surface's corners must be a convex polygon, "
                                 "counter-clockwise about the frame's +z", path=where)
-    return LimbContact(spec["frame"], kind, tuple(tuple(float(v) for v in p) for p in pts),
-                       radius)
+    points = tuple((float(p[0]), float(p[1]), float(p[2])) for p in pts)
+    return LimbContact(spec["frame"], kind, points, radius)
 
 
 def _check_hold(i: int, hold: Any, where: str | None) -> None:

@@ -333,7 +333,8 @@ class StancePlanner:
         up = h.nu + _unit(x[:3] - h.r)
         up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
         lifted = h.r + swing_clearance(self.robot, limb) * up + np.array([0.0, 0.0, rise])
-        virtual = Hold(tuple(lifted), tuple(h.normal), h.friction, yaw=h.yaw, name="lifted")
+        virtual = Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
+                       h.friction, yaw=h.yaw, name="lifted")
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
         kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
         res = project(kin, x, posture=x, posture_gain=0.05, max_iterations=80)

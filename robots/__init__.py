@@ -7,7 +7,8 @@ and obstacles (climbing walls with ledges, slopes, chimneys, flat ground, stairs
 :mod:`robots.scenario` reads planning problems; :class:`StanceKinematics` is the closure
 constraint of a stance with its Jacobian; :func:`project`, :func:`sample_on_manifold` and
 :func:`reachable_holds` are the planner's building blocks; :class:`CollisionChecker` checks
-self- and terrain collisions under the contact-feature rule. Depends on :mod:`equilibrium` (and Pinocchio).
+self- and terrain collisions under the contact-feature rule. Depends on :mod:`equilibrium` (and
+Pinocchio).
 """
 
 import logging

@@ -387,7 +387,7 @@ class CollisionChecker:
             M = gd.oMg[g]
             cluster_centres, cluster_radii, members = self._clusters[g]
             world_centres = None
-            for b in np.flatnonzero(close[i]):
+            for b in (int(j) for j in np.flatnonzero(close[i])):
                 if not pin.computeCollision(gm, gd, self._pair_index[(g, self.terrain_geoms[b])]):
                     continue  # coal: this geometry does not reach the box at all
                 verdict = self._sphere_on_face(limb, g, M, b, features[limb])

@@ -128,8 +128,8 @@ class ContactGeometry:
         limit = hold.max_normal_force
         if limit is not None:
             limit = limit / len(pts)
-        return [Contact(tuple(float(v) for v in p), tuple(hold.normal), hold.friction, limit)
-                for p in pts]
+        return [Contact((float(p[0]), float(p[1]), float(p[2])), hold.normal, hold.friction,
+                        limit) for p in pts]
 
     def to_plan(self) -> str | dict:
         """The plan file's form (a bare frame name for a point at the origin)."""

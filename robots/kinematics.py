@@ -3,8 +3,8 @@
 A stance holds some limbs on holds. Its *closure constraint* in the planner's coordinates
 x = (p, r, joints) is F(x) = 0: per point contact, the limb's point minus its place on the hold
 (3 rows); per surface contact, the end frame's position and rotation errors (6 rows;
-:mod:`robots.contact_model`). Its Jacobian is Pinocchio's frame Jacobian times dv/dx, where for the free
-flyer v_lin = Rᵀ ṗ and ω = J_r(r) ṙ (J_r: right Jacobian of SO(3)'s exponential).
+:mod:`robots.contact_model`). Its Jacobian is Pinocchio's frame Jacobian times dv/dx, where
+for the free flyer v_lin = Rᵀ ṗ and ω = J_r(r) ṙ (J_r: right Jacobian of SO(3)'s exponential).
 :func:`project` puts any x on the stance manifold {F = 0} by damped Newton steps, respecting
 joint limits, optionally pulling the CM's horizontal position towards a target (the planner
 uses it to sample transitions inside the support region).
@@ -94,7 +94,7 @@ class StanceKinematics:
                                  zip(self.geometry, self.holds, strict=True)]).reshape(-1, 3)
         self.target_rotations = [g.target_rotation(h) if g.is_surface else None
                                  for g, h in zip(self.geometry, self.holds, strict=True)]
-        self._offsets = [g.centre if not g.is_surface else None for g in self.geometry]
+        self._offsets = [g.centre for g in self.geometry]  # a point contact's point
         rows = [0]
         for g in self.geometry:
             rows.append(rows[-1] + g.residual_size)

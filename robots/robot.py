@@ -86,8 +86,8 @@ class Robot:
                 continue
             centre = (f.placement.inverse() * g.placement).translation
             if float(np.linalg.norm(centre)) <= g.geometry.radius:
-                return ContactGeometry(frame, (tuple(float(c) for c in centre),),
-                                       float(g.geometry.radius))
+                point = (float(centre[0]), float(centre[1]), float(centre[2]))
+                return ContactGeometry(frame, (point,), float(g.geometry.radius))
         return ContactGeometry(frame)
 
     def _drop_pairs_in_contact_at_reference(self) -> None:

@@ -119,7 +119,7 @@ class EquilibriumProblem:
             if limit is None:
                 continue
             row = np.zeros((1, 3 * k))
-            for i in np.flatnonzero(contacts.hold_of == hold):
+            for i in (int(j) for j in np.flatnonzero(contacts.hold_of == hold)):
                 row[0, 3 * i:3 * i + 3] = contacts.normals[i]
             nonneg_rows.append(row)
             nonneg_b.append(np.array([limit / weight]))

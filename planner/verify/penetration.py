@@ -110,8 +110,8 @@ def surface_samples(geometry: object, spacing: float = SAMPLE_SPACING) -> np.nda
     if isinstance(geometry, coal.Cylinder):
         r, h = geometry.radius, geometry.halfLength
         d = _disc(r, spacing)
-        caps = [np.column_stack([d, np.full(len(d), z)]) for z in (-h, h)]
-        return np.vstack([_side(r, r, h, spacing), *caps])
+        ends = [np.column_stack([d, np.full(len(d), z)]) for z in (-h, h)]
+        return np.vstack([_side(r, r, h, spacing), *ends])
     if isinstance(geometry, coal.Cone):
         r, h = geometry.radius, geometry.halfLength
         d = _disc(r, spacing)

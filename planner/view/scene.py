@@ -112,7 +112,9 @@ def scenario_from_plan(plan: Plan) -> Scenario:
     from robots import Box, Goal, Hold, Terrain
 
     holds = tuple(Hold(tuple(h["position"]), tuple(h["normal"]), h["friction"],
-                       h.get("max_normal_force")) for h in plan.holds)
+                       h.get("max_normal_force"), yaw=float(h.get("yaw", 0.0)),
+                       patch=None if h.get("patch") is None else tuple(
+                           tuple(p) for p in h["patch"])) for h in plan.holds)
     boxes = tuple(Box(tuple(b["center"]), tuple(b["size"]), tuple(b.get("rotation", (0, 0, 0))),
                       b.get("name", "box")) for b in plan.boxes)
     first = {c["limb"]: c["hold"] for c in plan.stances[plan.steps[0].stance]}
