@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 import subprocess
@@ -17,6 +18,19 @@ from planner.view import LocalWindow, LoopbackServer, Viewer
 from robots import Goal, find_start_configuration, load_scenario
 
 CHROMIUM = shutil.which("chromium")
+
+NEED_BROWSER = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+"""Under CI (``CI=true``, as .ci/run is called) the browser tests must run: a missing chromium
+or playwright is a failure there, a skip elsewhere."""
+
+
+def require_chromium() -> str:
+    """Chromium's path, or skip (fail under CI)."""
+    if CHROMIUM is None:
+        if NEED_BROWSER:
+            pytest.fail("chromium is missing under CI: `make test` installs it")
+        pytest.skip("chromium is installed by make test")
+    return CHROMIUM
 
 
 @pytest.fixture(scope="module")
@@ -59,8 +73,8 @@ def test_the_cm_marker_is_red_outside_the_region(short_plan):
     assert not viewer.show(q, sc.start_stance)
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is installed by .ci/run")
 def test_the_static_page_renders_a_3d_scene_in_headless_chromium(tmp_path, short_plan):
+    require_chromium()
     sc, plan = short_plan
     viewer = Viewer(sc)
     viewer.animate(plan, speed=4)
@@ -144,10 +158,15 @@ def test_the_view_command_writes_a_page_and_rejects_bad_input(tmp_path, short_pl
     assert Path(out).exists()
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is installed by .ci/run")
 def test_the_three_js_scene_holds_the_robot_holds_and_region_in_the_browser(tmp_path,
                                                                             short_plan):
-    playwright = pytest.importorskip("playwright.sync_api")
+    require_chromium()
+    try:
+        import playwright.sync_api as playwright
+    except ImportError:
+        if NEED_BROWSER:
+            pytest.fail("playwright is missing under CI")
+        pytest.skip("playwright is not installed")
     sc, plan = short_plan
     viewer = Viewer(sc)
     viewer.animate(plan, speed=4)
