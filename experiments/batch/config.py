@@ -177,10 +177,15 @@ def _positive(value: Any, key: str, path: str) -> float:
     return float(value)
 
 
+_NONNEGATIVE_SETTINGS = {"margin"}
+"""Float settings for which 0 is meaningful (no equilibrium margin); the others must be > 0."""
+
+
 def _setting_values(name: str, value: Any, default: Any, path: str) -> tuple[Any, ...]:
     key = f"settings.{name}"
     values = _list(value, key, path)
     kind = type(default)
+    floor_ok = name in _NONNEGATIVE_SETTINGS
     out = []
     for v in values:
         if kind is bool:
@@ -189,13 +194,14 @@ def _setting_values(name: str, value: Any, default: Any, path: str) -> tuple[Any
             ok = isinstance(v, int) and not isinstance(v, bool) and v >= 0
         elif kind is float:
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) \
-                and v > 0
+                and (v > 0 or (floor_ok and v == 0))
             v = float(v) if ok else v
         else:  # pragma: no cover - every PlannerSettings field is bool, int or float
             ok = isinstance(v, kind)
         if not ok:
             raise BatchError(f"expects {kind.__name__} values"
-                             f"{' (positive)' if kind is float else ''}, not {v!r}",
+                             f"{(' (≥ 0)' if floor_ok else ' (positive)') if kind is float else ''}"
+                             f", not {v!r}",
                              path=path, key=key)
         out.append(v)
     return tuple(out)

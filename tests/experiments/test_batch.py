@@ -397,3 +397,12 @@ def test_report_of_an_empty_store(tmp_path):
     ResultsStore(tmp_path).close()
     with pytest.raises(StoreError, match="no finished tasks"):
         write_report(tmp_path)
+
+
+def test_a_zero_margin_is_a_setting_but_a_negative_one_is_not(tmp_path):
+    tasks = load_batch(_batch(tmp_path, MINIMAL + "[settings]\nmargin = [0.0, 0.01]\n")).tasks()
+    assert sorted({t.settings["margin"] for t in tasks}) == [0.0, 0.01]
+    with pytest.raises(BatchError, match=r"settings\.margin: expects float values \(≥ 0\)"):
+        load_batch(_batch(tmp_path, MINIMAL + "[settings]\nmargin = -0.01\n"))
+    with pytest.raises(BatchError, match=r"settings\.resolution: expects float values \(positive"):
+        load_batch(_batch(tmp_path, MINIMAL + "[settings]\nresolution = 0.0\n"))
