@@ -602,7 +602,8 @@ class StancePlanner:
         steps.append(PlanStep(index[key], [robot.to_q(final.x)]))
         stats["stance_changes"] = max(0, len(steps) - 1)
         return Plan(
-            robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
+            robot=robot.load_name, urdf=str(robot.spec.urdf_path()),
+            mass=robot.mass,
             gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in self.terrain.holds],
             limbs={limb: g.to_plan() for limb, g in robot.contact_geometry.items()},
             stances=[[{"limb": k, "hold": v} for k, v in sorted(s.items())] for s in stances],

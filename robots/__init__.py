@@ -21,6 +21,7 @@ from .exceptions import (
     ModelDataError,
     NoFeasibleConfiguration,
     RobotError,
+    RobotFileError,
     ScenarioError,
     TerrainError,
     UnknownHold,
@@ -38,6 +39,7 @@ from .kinematics import (
 )
 from .reachability import candidate_holds, reachable_holds
 from .robot import Robot, available, load
+from .robot_file import load_robot_file
 from .scenario import Goal, Scenario, available_scenarios, load_scenario, scenario_from_dict
 from .terrain import (
     GENERATORS,
@@ -69,6 +71,7 @@ __all__ = [
     "ProjectionResult",
     "Robot",
     "RobotError",
+    "RobotFileError",
     "RobotSpec",
     "Scenario",
     "ScenarioError",
@@ -87,6 +90,7 @@ __all__ = [
     "find_start_configuration",
     "flat_ground",
     "load",
+    "load_robot_file",
     "load_scenario",
     "project",
     "reachable_holds",

@@ -33,6 +33,12 @@ class RobotSpec:
     description: str = ""
     extra_frames: dict[str, tuple[str, tuple[float, float, float]]] = field(default_factory=dict)
     """Contact frames added to the model: name → (parent frame, offset in its frame, m)."""
+    extra_package_dirs: tuple[str, ...] = ()
+    """Further folders ``package://`` URIs resolve against (robot files)."""
+    reference_joints: dict[str, float] = field(default_factory=dict)
+    """Joint values (rad or m) that override the reference posture's (robot files)."""
+    source: str | None = None
+    """The robot file this spec was read from, if any (what :func:`robots.load` takes back)."""
 
     def data_folder(self) -> Path:
         """Folder the relative paths start from."""
@@ -40,7 +46,8 @@ class RobotSpec:
 
     def package_dirs(self) -> list[str]:
         """Folders ``package://`` URIs resolve against."""
-        return [str(OWN_DATA)] if self.own else [str(example_robot_data_share())]
+        base = [str(OWN_DATA)] if self.own else [str(example_robot_data_share())]
+        return [*self.extra_package_dirs, *base]
 
     def urdf_path(self) -> Path:
         """Absolute path of the URDF."""

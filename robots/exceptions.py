@@ -59,6 +59,16 @@ class ScenarioError(RobotError, ValueError):
         super().__init__(f"{where}{what}{message}")
 
 
+class RobotFileError(RobotError, ValueError):
+    """A robot file is malformed: names the file and the field."""
+
+    def __init__(self, message: str, *, path: str | None = None, field: str | None = None):
+        self.path, self.field = path, field
+        where = f"{path}: " if path else ""
+        what = f"{field}: " if field else ""
+        super().__init__(f"{where}{what}{message}")
+
+
 class NoFeasibleConfiguration(RobotError, RuntimeError):
     """No configuration satisfying a stance's constraints was found (says which failed)."""
 

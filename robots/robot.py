@@ -9,13 +9,20 @@ from __future__ import annotations
 
 import logging
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from .catalog import CATALOG, RobotSpec
 from .contact_model import ContactGeometry
-from .exceptions import InvalidConfiguration, ModelDataError, UnknownLimb, UnknownRobot
+from .exceptions import (
+    InvalidConfiguration,
+    ModelDataError,
+    RobotFileError,
+    UnknownLimb,
+    UnknownRobot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +74,20 @@ class Robot:
             pin.loadReferenceConfigurations(self.model, str(srdf))
             if spec.reference and spec.reference in self.model.referenceConfigurations:
                 self.q_ref = self.model.referenceConfigurations[spec.reference].copy()
+            elif spec.reference:
+                known = [k.key() for k in self.model.referenceConfigurations]
+                raise RobotFileError(f"no reference posture {spec.reference!r} in {srdf} "
+                                     f"(postures: {', '.join(map(str, known)) or 'none'})",
+                                     path=spec.source or spec.name, field="reference")
+        for joint, value in spec.reference_joints.items():
+            if not self.model.existJointName(joint):
+                raise RobotFileError(f"no joint {joint!r}", path=spec.source or spec.name,
+                                     field="reference_joints")
+            j = self.model.joints[self.model.getJointId(joint)]
+            if j.nq != 1:
+                raise RobotFileError(f"{joint!r} is not a revolute or prismatic joint",
+                                     path=spec.source or spec.name, field="reference_joints")
+            self.q_ref[j.idx_q] = float(value)
         self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
         self.lower = self.model.lowerPositionLimit[7:].copy()
         self.upper = self.model.upperPositionLimit[7:].copy()
@@ -110,6 +131,15 @@ class Robot:
     def name(self) -> str:
         """The robot's name."""
         return self.spec.name
+
+    @property
+    def load_name(self) -> str:
+        """What :func:`load` takes to build this robot again: its name, or the path of the
+        robot file it came from (unless that file is one of the shipped ones)."""
+        source = self.spec.source
+        if source is None or Path(source).parent == ROBOT_FILES:
+            return self.name
+        return source
 
     @property
     def n_joints(self) -> int:
@@ -217,15 +247,33 @@ def add_contact_frame(model: pin.Model, name: str, parent: str,
 _CACHE: dict[str, Robot] = {}
 
 
+ROBOT_FILES = Path(__file__).resolve().parent / "robot_files"
+"""Robot files shipped with stanceplan (``NAME.toml``), loaded by name like the catalogue."""
+
+
 def available() -> list[str]:
-    """Names :func:`load` accepts."""
-    return sorted(CATALOG)
+    """Names :func:`load` accepts (the catalogue and the shipped robot files)."""
+    return sorted(set(CATALOG) | {p.stem for p in ROBOT_FILES.glob("*.toml")})
 
 
 def load(name: str, *, fresh: bool = False) -> Robot:
-    """The robot called ``name`` (one model per process unless ``fresh``)."""
+    """The robot called ``name``, or the robot file (``.toml``) at that path (one model per
+    process unless ``fresh``)."""
+    if name.endswith(".toml"):
+        from .robot_file import load_robot_file
+
+        spec = load_robot_file(name)
+        key = f"file:{spec.source}"
+        if fresh or key not in _CACHE:
+            robot = Robot(spec)
+            if fresh:
+                return robot
+            _CACHE[key] = robot
+        return _CACHE[key]
     if name not in CATALOG:
-        raise UnknownRobot(name, CATALOG)
+        if (ROBOT_FILES / f"{name}.toml").is_file():
+            return load(str(ROBOT_FILES / f"{name}.toml"), fresh=fresh)
+        raise UnknownRobot(name, available())
     if fresh or name not in _CACHE:
         robot = Robot(CATALOG[name])
         if fresh:

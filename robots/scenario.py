@@ -42,7 +42,15 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import ScenarioError, TerrainError, UnknownHold, UnknownLimb, UnknownRobot
+from .exceptions import (
+    ModelDataError,
+    RobotFileError,
+    ScenarioError,
+    TerrainError,
+    UnknownHold,
+    UnknownLimb,
+    UnknownRobot,
+)
 from .robot import Robot, load
 from .terrain import GENERATORS, Box, Hold, Terrain
 
@@ -173,9 +181,19 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
         if key not in data:
             raise _fail("missing field", path, key)
     robot_name = data["robot"]
+    if isinstance(robot_name, str) and robot_name.endswith(".toml"):
+        # A robot file, relative to the scenario file; kept as an absolute path so that the
+        # plain-data form (batch tasks) rebuilds the same scenario anywhere on this machine.
+        robot_path = Path(robot_name).expanduser()
+        if not robot_path.is_absolute() and source is not None:
+            robot_path = Path(source).resolve().parent / robot_path
+        robot_name = str(robot_path.resolve())
+        data = {**data, "robot": robot_name}
     try:
         robot = load(robot_name) if isinstance(robot_name, str) else None
     except UnknownRobot as exn:
+        raise _fail(str(exn), path, "robot") from None
+    except (RobotFileError, ModelDataError) as exn:
         raise _fail(str(exn), path, "robot") from None
     if robot is None:
         raise _fail(f"must be a robot name, got {robot_name!r}", path, "robot")
@@ -217,7 +235,7 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     if not isinstance(name, str) or not name:
         raise _fail("must be a non-empty string", path, "name")
     return Scenario(
-        name=name, robot_name=robot.name, terrain=terrain, start_stance=stance, goal=goal,
+        name=name, robot_name=robot.load_name, terrain=terrain, start_stance=stance, goal=goal,
         base_position=_vector(start.get("base_position", [0, 0, 0]), "start.base_position",
                               path),
         base_rotation=_vector(start.get("base_rotation", [0, 0, 0]), "start.base_rotation",

@@ -12,9 +12,15 @@ from .common import _Parser
 
 def add_robot_parsers(sub, epilog: str) -> None:
     """The ``robots`` and ``scenario`` subcommands' parsers."""
-    sub.add_parser("robots", help="list the robots and their limbs",
-                   description="List the robots robots.load() knows, with their limbs "
-                   "(end-effector frames used as point contacts) and masses.", epilog=epilog)
+    robots_cmd = sub.add_parser(
+        "robots", help="list the robots and their limbs, or check a robot file",
+        description="List the robots robots.load() knows (the catalogue and the shipped robot "
+        "files), with their limbs (end frame and contact geometry) and masses; with --check, "
+        "load a robot file (TOML: urdf, srdf, package_dirs, reference, limbs; see "
+        "robots/robot_file.py) and describe it.", epilog=epilog)
+    robots_cmd.add_argument("--check", metavar="FILE", default=None,
+                            help="a robot file to load and describe (exit 2 with one error "
+                            "line naming the field if it is malformed)")
     scenario = sub.add_parser("scenario", help="inspect scenarios",
                               description="Inspect planning scenarios.", epilog=epilog)
     scen_sub = scenario.add_subparsers(dest="scenario_command", metavar="ACTION",
@@ -41,14 +47,20 @@ def _contact_words(geometry) -> str:
 
 def cmd_robots(args: argparse.Namespace) -> int:
     """``stanceplan robots``."""
-    from robots import CATALOG, load
+    from robots import available, load
 
-    for name in sorted(CATALOG):
+    names = [args.check] if args.check else available()
+    for name in names:
         robot = load(name)
         limbs = ", ".join(f"{limb} ({_contact_words(robot.contact_geometry[limb])})"
                           for limb in robot.limbs)
-        print(f"{name}: {CATALOG[name].description}; {robot.n_joints} joints, "
+        print(f"{robot.name}: {robot.spec.description}; {robot.n_joints} joints, "
               f"{robot.mass:.2f} kg; limbs: {limbs}")
+    if args.check:
+        robot = load(args.check)
+        print(f"urdf: {robot.spec.urdf_path()}; reference posture: "
+              f"{robot.spec.reference or 'neutral'}; collision pairs: "
+              f"{len(robot.collision_model.collisionPairs)}")
     return 0
 
 

@@ -1,0 +1,108 @@
+"""Robot files: a URDF of one's own, with its limbs, loaded wherever a robot name is."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from experiments.cli import main
+from planner import PlannerSettings, plan_scenario, verify_plan
+from robots import (
+    CATALOG,
+    RobotFileError,
+    ScenarioError,
+    available,
+    load,
+    load_scenario,
+)
+from robots.robot import ROBOT_FILES
+
+GO2 = ROBOT_FILES / "go2.toml"
+
+
+def test_a_shipped_robot_file_loads_by_name_and_by_path():
+    assert "go2" in available() and "go2" not in CATALOG
+    robot = load("go2")
+    assert robot.name == "go2" and robot.n_joints == 12
+    assert robot.contact_geometry["hl"].frame == "RL_foot"
+    assert robot.contact_geometry["fl"].radius == pytest.approx(0.0263)
+    assert load(str(GO2)) is robot  # one model per process and file
+    assert robot.load_name == "go2"
+
+
+def write_scenario(tmp_path: Path, robot_file: Path) -> Path:
+    """A tiny walk on level ground for the robot file's quadruped."""
+    robot = load(str(robot_file))
+    q = robot.q_ref.copy()
+    feet = robot.limb_positions(q)
+    lowest = min(p[2] for p in feet.values())
+    radius = robot.contact_geometry["fl"].radius
+    holds, stance = [], {}
+    for limb, p in feet.items():
+        for k, dx in enumerate((0.0, 0.06, 0.12)):  # its feet's spots and two steps ahead
+            holds.append(f'{{ position = [{p[0] + dx:.4f}, {p[1]:.4f}, 0.0], normal = [0, 0, 1], '
+                         f'friction = 0.8, name = "{limb}{k}" }}')
+        stance[limb] = f'"{limb}0"'
+    base = q[:3] - [0.0, 0.0, lowest - radius]
+    text = f"""name = "go2-tiny"
+robot = "{robot_file.name}"
+[terrain]
+holds = [{", ".join(holds)}]
+boxes = [ {{ center = [0.0, 0.0, -0.05], size = [2.0, 2.0, 0.1], name = "ground" }} ]
+[start]
+stance = {{ {", ".join(f"{k} = {v}" for k, v in stance.items())} }}
+base_position = [{base[0]:.4f}, {base[1]:.4f}, {base[2]:.4f}]
+[goal]
+cm_min = [{robot.com(q)[0] + 0.03:.4f}, -10.0, -10.0]
+"""
+    path = tmp_path / "go2-tiny.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_robot_file_outside_the_catalogue_plans_a_tiny_scenario_that_verifies(tmp_path):
+    robot_file = tmp_path / "my_go2.toml"  # a copy: a user's own file, next to the scenario
+    shutil.copy(GO2, robot_file)
+    sc = load_scenario(write_scenario(tmp_path, robot_file))
+    assert Path(sc.robot_name) == robot_file.resolve()
+    result = plan_scenario(sc, PlannerSettings(time_limit=60, seed=1))
+    assert result.found, result.message
+    assert result.plan.robot == str(robot_file.resolve())
+    report = verify_plan(result.plan)
+    assert report.ok, report.failures[:5]
+
+
+def bad_file(tmp_path: Path, old: str, new: str) -> Path:
+    path = tmp_path / "bad.toml"
+    path.write_text(GO2.read_text().replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize("old,new,field", [
+    ('urdf = "package://go2_description/urdf/go2.urdf"', 'urdf = "nowhere/go2.urdf"', "urdf"),
+    ('frame = "RL_foot"', 'frame = "RL_fot"', "limbs.hl.frame"),
+    ('frame = "RL_foot"\nradius = 0.0263', 'radius = 0.0263', "limbs.hl.frame"),
+    ('radius = 0.0263\n\n[limbs.hr]', 'radius = -1.0\n\n[limbs.hr]', "limbs.hl"),
+    ('reference = "standing"', 'reference = "sitting"', "reference"),
+    ('name = "go2"', 'nmae = "go2"', "nmae"),
+])
+def test_bad_robot_files_give_one_error_line_naming_the_file_and_field(tmp_path, capsys, old,
+                                                                       new, field):
+    path = bad_file(tmp_path, old, new)
+    assert main(["robots", "--check", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and str(path) in err[0], err
+    assert f": {field}: " in err[0]
+    with pytest.raises(RobotFileError):
+        load(str(path), fresh=True)
+
+
+def test_a_scenario_naming_a_bad_robot_file_names_its_robot_field(tmp_path):
+    robot_file = bad_file(tmp_path, 'frame = "RL_foot"', 'frame = "RL_fot"')
+    scenario = write_scenario(tmp_path, GO2)
+    scenario.write_text(scenario.read_text().replace('robot = "go2.toml"',
+                                                     f'robot = "{robot_file.name}"'))
+    with pytest.raises(ScenarioError, match=r"robot: .*limbs\.hl\.frame"):
+        load_scenario(scenario)
