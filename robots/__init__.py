@@ -51,6 +51,7 @@ from .terrain import (
     flat_ground,
     rough_slope,
     stairs,
+    stepping_stones,
 )
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -100,5 +101,6 @@ __all__ = [
     "scenario_from_dict",
     "stairs",
     "stance_features",
+    "stepping_stones",
     "with_contact",
 ]

@@ -539,6 +539,59 @@ def stairs(seed: int = 0, *, steps: int = 3, rise: float = 0.15, run: float = 0.
     return Terrain(tuple(holds), tuple(boxes))
 
 
+def stepping_stones(seed: int = 0, *, length: float = 2.0, width: float = 0.8,
+                    stone_size: float = 0.12, gap: float = 0.06, height_jitter: float = 0.02,
+                    friction: tuple[float, float] = (0.7, 0.9), pit_depth: float = 0.5) -> Terrain:
+    """A grid of square stepping stones standing in a pit: only the stones can be stood on.
+
+    Stone (i, j) (i along x, j along y, both from 0 at the lowest coordinate) is a box
+    ``stone_{i}_{j}``, ``stone_size`` (m) square, rising from the pit's floor at
+    z = −``pit_depth`` to its top face at a height uniform in ±``height_jitter`` (m). Stones are
+    ``gap`` (m) apart; they fill x in [−0.6, length − 0.6] from its start (as many as fit) and
+    are centred across y in ±``width``/2. Each stone carries one hold ``st{i}_{j}`` at the centre
+    of its top face: normal +z, yaw 0, friction uniform in ``friction``, the top face as its
+    ``patch``. A foot sphere resting on a hold touches its stone only (up to a radius of
+    ``gap``/2 and of ``stone_size``/2, and of ``pit_depth`` − ``height_jitter``).
+    """
+    for label, value, low in (("length", length, 0.0), ("width", width, 0.0),
+                              ("stone_size", stone_size, 0.0), ("gap", gap, 0.0),
+                              ("pit_depth", pit_depth, 0.0)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
+            raise TerrainError(f"{label} must be a number > {low:g} (m), got {value!r}",
+                               field=label, value=value)
+    if not (isinstance(height_jitter, (int, float)) and 0.0 <= height_jitter < pit_depth):
+        raise TerrainError(f"height_jitter must be in [0, pit_depth) (m), got {height_jitter!r}",
+                           field="height_jitter", value=height_jitter)
+    if stone_size > min(length, width) + _ROUND_OFF:
+        raise TerrainError(f"stone_size must fit in length and width, got {stone_size!r}",
+                           field="stone_size", value=stone_size)
+    rng = np.random.default_rng(seed)
+    pitch = stone_size + gap
+    half = stone_size / 2
+    x0 = -0.6
+    count_x = math.floor((length - stone_size) / pitch + _ROUND_OFF) + 1
+    xs = x0 + half + np.arange(count_x) * pitch
+    ys = _centred_grid(-width / 2 + half, width / 2 - half, pitch)
+    up = (0.0, 0.0, 1.0)
+    holds: list[Hold] = []
+    boxes: list[Box] = []
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            top = float(rng.uniform(-height_jitter, height_jitter))
+            x, y = float(x), float(y)
+            boxes.append(Box((x, y, 0.5 * (top - pit_depth)), (stone_size, stone_size,
+                                                               top + pit_depth),
+                             name=f"stone_{i}_{j}"))
+            patch = ((x - half, y - half, top), (x + half, y - half, top),
+                     (x + half, y + half, top), (x - half, y + half, top))
+            holds.append(Hold((x, y, top), up, float(rng.uniform(*friction)), name=f"st{i}_{j}",
+                              patch=patch))
+    boxes.append(Box((x0 + length / 2, 0.0, -pit_depth - 0.05), (length + 1.0, width + 1.0, 0.1),
+                     name="pit"))
+    return Terrain(tuple(holds), tuple(boxes))
+
+
 GENERATORS = {"climbing_wall": climbing_wall, "rough_slope": rough_slope, "chimney": chimney,
-              "flat_ground": flat_ground, "stairs": stairs}
+              "flat_ground": flat_ground, "stairs": stairs,
+              "stepping_stones": stepping_stones}
 """Terrain generators by name (scenario files use these names)."""

@@ -22,6 +22,7 @@ from robots.terrain import (
     flat_ground,
     rough_slope,
     stairs,
+    stepping_stones,
 )
 
 RADIUS = 0.02
@@ -314,3 +315,59 @@ def test_patch_tolerance_is_tight_enough_for_generated_patches():
     for hold in stairs(0).holds:
         off = (np.array(hold.patch) - hold.r) @ hold.nu
         assert np.max(np.abs(off)) < PATCH_TOLERANCE / 100
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_stepping_stones_are_seeded_with_one_hold_at_each_stone_tops_centre(seed):
+    terrain = stepping_stones(seed)
+    assert terrain == stepping_stones(seed)
+    assert terrain.holds != stepping_stones(seed + 1).holds
+    boxes = {b.name: b for b in terrain.boxes}
+    assert len(boxes) == len(terrain.boxes) == len(terrain.holds) + 1
+    pit = boxes["pit"]
+    assert box_signed_distance(pit, (0.0, 0.0, -0.5)) == pytest.approx(0.0, abs=1e-12)
+    tops = []
+    for hold in terrain.holds:
+        stone = boxes["stone_" + hold.name[2:]]
+        assert hold.name.startswith("st") and hold.normal == (0.0, 0.0, 1.0)
+        assert 0.7 <= hold.friction <= 0.9
+        centre, size = np.array(stone.center), np.array(stone.size)
+        np.testing.assert_allclose(size[:2], (0.12, 0.12))
+        # On the stone's top face, at its centre; the stone stands on the pit's floor.
+        np.testing.assert_allclose(centre + [0.0, 0.0, size[2] / 2], hold.r, atol=1e-12)
+        assert centre[2] - size[2] / 2 == pytest.approx(-0.5)
+        assert abs(hold.position[2]) <= 0.02
+        assert hold.patch_contains(hold.r + [0.059, -0.059, 0.0], tolerance=0.0).all()
+        assert not hold.patch_contains(hold.r + [0.061, 0.0, 0.0], tolerance=0.0).any()
+        tops.append(hold.position[2])
+    assert len({round(z, 9) for z in tops}) == len(tops)  # jittered heights
+    xs = sorted({round(h.position[0], 9) for h in terrain.holds})
+    ys = sorted({round(h.position[1], 9) for h in terrain.holds})
+    np.testing.assert_allclose(np.diff(xs), 0.18)  # stone_size + gap
+    np.testing.assert_allclose(np.diff(ys), 0.18)
+    assert xs[0] - 0.06 == pytest.approx(-0.6) and xs[-1] + 0.06 <= 1.4 + 1e-9
+    assert ys[0] == pytest.approx(-ys[-1]) and ys[-1] + 0.06 <= 0.4 + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_sphere_resting_on_a_stepping_stone_touches_only_its_stone(seed):
+    terrain = stepping_stones(seed)
+    for hold in terrain.holds:
+        dist = resting_sphere_distances(terrain, hold)
+        own = "stone_" + hold.name[2:]
+        assert dist[own] == pytest.approx(0.0, abs=1e-12), hold.name
+        others = {k: v for k, v in dist.items() if k != own}
+        assert min(others.values()) > 0.0, (hold.name, min(others, key=others.get))
+
+
+def test_stepping_stones_take_their_options_and_refuse_bad_ones():
+    terrain = stepping_stones(0, length=1.0, width=0.5, stone_size=0.2, gap=0.1,
+                              height_jitter=0.0, pit_depth=1.0)
+    assert {h.position[2] for h in terrain.holds} == {0.0}
+    assert {h.name for h in terrain.holds} == {f"st{i}_{j}" for i in range(3) for j in range(2)}
+    assert min(b.center[2] - b.size[2] / 2 for b in terrain.boxes) == pytest.approx(-1.1)
+    for option, value in (("stone_size", 0.0), ("gap", -0.1), ("height_jitter", 0.6),
+                          ("length", float("nan")), ("stone_size", 1.0)):
+        with pytest.raises(TerrainError) as info:
+            stepping_stones(0, **{option: value})
+        assert info.value.field == option
