@@ -17,7 +17,14 @@ from planner import (
     verify_plan,
 )
 from planner.plan import Plan
-from robots import Goal, find_start_configuration, load_scenario, project, region_target
+from robots import (
+    Goal,
+    available_scenarios,
+    find_start_configuration,
+    load_scenario,
+    project,
+    region_target,
+)
 from robots.kinematics import PROJECTION_TOLERANCE
 
 
@@ -139,3 +146,14 @@ def test_the_heuristic_is_the_users_to_change(wall):
     default = GoalHeuristic(sc.goal)
     assert default(sc.robot(), sc.terrain, sc.start_stance, q0) > 0
     assert make_backend("test-sample").name == "test-sample"
+
+
+@pytest.mark.parametrize("name", available_scenarios())
+def test_a_short_search_runs_on_every_shipped_scenario(name):
+    """A few seconds of search on each shipped scenario: it expands stances and, if it finds a
+    plan, the plan verifies."""
+    sc = load_scenario(name)
+    result = StancePlanner(sc, PlannerSettings(time_limit=4, seed=1)).solve()
+    assert result.stats["search"]["nodes_expanded"] >= 1, result.message
+    if result.found:
+        assert verify_plan(result.plan).ok

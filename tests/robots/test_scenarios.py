@@ -23,11 +23,17 @@ from robots import (
 )
 
 
-@pytest.mark.parametrize("name", ["climber-wall", "hyq-slope", "talos-wall-lean"])
+def test_the_suite_covers_every_catalogued_robot():
+    used = {load_scenario(name).robot().name for name in available_scenarios()}
+    assert used >= {"climber", "hyq", "anymal", "solo12", "talos", "go2", "anymal_c"}
+    assert len(available_scenarios()) >= 12
+    assert all(load_scenario(name).description for name in available_scenarios())
+
+
+@pytest.mark.parametrize("name", available_scenarios())
 def test_every_shipped_scenario_has_a_feasible_start(name):
-    assert name in available_scenarios()
     sc = load_scenario(name)
-    q, report = find_start_configuration(sc)
+    q, report = find_start_configuration(sc, margin=0.01)  # the planner's default margin
     assert report.feasible, report.reasons()
     assert sc.robot().within_limits(q)
 
