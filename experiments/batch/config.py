@@ -94,12 +94,17 @@ class BatchConfig:
         """The grid's tasks, in a stable order (scenario, seed, backend, planner, ...)."""
         names = sorted(self.settings)
         sweeps = [self.settings[n] for n in names]
+        # Tasks and reports name a scenario by its `name`, unless two grid entries share one.
+        given = {s: str(self.scenario_data[s].get("name", s)) for s in self.scenarios}
+        shared = {n for n in given.values() if list(given.values()).count(n) > 1}
+        label = {s: (s if n in shared else n) for s, n in given.items()}
         out = []
         for scen, seed, limit, backend, planner, *values in itertools.product(
                 self.scenarios, self.seeds, self.time_limits, self.equilibrium, self.planners,
                 *sweeps):
             timeout = self.timeout if self.timeout is not None else 2.0 * limit + 120.0
-            out.append(Task(scenario=scen, scenario_data=self.scenario_data[scen], seed=seed,
+            out.append(Task(scenario=label[scen], scenario_data=self.scenario_data[scen],
+                            seed=seed,
                             equilibrium=backend, planner=planner, time_limit=limit,
                             settings=dict(zip(names, values, strict=True)),
                             verify=self.verify, timeout=timeout))

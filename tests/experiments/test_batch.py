@@ -138,7 +138,9 @@ def test_scenario_paths_are_relative_to_the_batch_file(tmp_path, monkeypatch):
     p = write_batch(sub, ["easy", "stuck"])
     monkeypatch.chdir(tmp_path)
     tasks = load_batch(p).tasks()
-    assert [t.scenario for t in tasks] == ["easy.json", "stuck.json"]
+    # Read from their files, named by their `name` fields in tasks and reports.
+    assert [t.scenario for t in tasks] == [t.scenario_data["name"] for t in tasks]
+    assert all(not t.scenario.endswith(".json") for t in tasks)
     assert tasks[0].scenario_data["goal"] == {"cm_min": [-10.0, -10.0, -10.0]}
 
 

@@ -323,7 +323,7 @@ def test_command_line_run_and_report(scenarios, tmp_path):
     report = subprocess.run([*STANCEPLAN, "experiment", "report", str(tmp_path)],
                             capture_output=True, text=True, timeout=120)
     assert report.returncode == 0, report.stderr
-    assert "| easy.json | test-sample |" in report.stdout
+    assert "| easy | test-sample |" in report.stdout  # named by the scenario's name
     for name in ("summary.csv", "summary.md", "tasks.csv", "success_vs_time_limit.png"):
         assert (tmp_path / "report" / name).exists()
     again = subprocess.run([*STANCEPLAN, "experiment", "run", str(batch), "--out",
