@@ -131,9 +131,8 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
     # Success vs time limit: the fraction of the tasks with the largest limit that found a
     # plan within T (a search with limit T runs the same seeded search up to T, up to timing
     # noise), with the success rate measured at each of the grid's limits as markers.
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.4),
-                             squeeze=False)
-    for ax, scen in zip(axes[0], scenarios, strict=True):
+    fig, grid = _grid(plt, len(scenarios), 3.4)
+    for ax, scen in zip(grid, scenarios, strict=False):
         for b in backends:
             rs = [r for r in rows if r["scenario"] == scen and r["equilibrium"] == b]
             if not rs:
@@ -152,17 +151,17 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
         ax.set_xlabel("time limit (s)")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("success rate")
-    axes[0][-1].legend(fontsize=8, loc="best")
+    for ax in grid[::PLOT_COLUMNS]:
+        ax.set_ylabel("success rate")
+    grid[min(len(scenarios), PLOT_COLUMNS) - 1].legend(fontsize=8, loc="best")
     fig.tight_layout()
     p = out / "success_vs_time_limit.png"
     fig.savefig(p, dpi=110)
     plt.close(fig)
     paths.append(p)
     # Planning-time distributions of the found plans, per backend.
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6),
-                             squeeze=False)
-    for ax, scen in zip(axes[0], scenarios, strict=True):
+    fig, grid = _grid(plt, len(scenarios), 3.6)
+    for ax, scen in zip(grid, scenarios, strict=False):
         data, labels = [], []
         for b in backends:
             rs = [r for r in rows if r["scenario"] == scen and r["equilibrium"] == b]
@@ -171,6 +170,10 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
             times = [r["time_s"] for r in rs if r["status"] == "found"]
             data.append(times or [np.nan])
             labels.append(f"{b}\n{len(times)}/{len(rs)}")
+        if all(np.isnan(d).all() for d in data):
+            ax.text(0.5, 0.5, "no plan found", ha="center", va="center",
+                    transform=ax.transAxes, color="0.4")
+            ax.set_yticks([])
         ax.boxplot(data, showfliers=True)
         for i, d in enumerate(data, start=1):
             ax.plot(np.full(len(d), i) + np.linspace(-0.12, 0.12, len(d)), d, ".", alpha=0.6,
@@ -183,13 +186,30 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> list[Path]:
             ax.yaxis.set_minor_formatter(ScalarFormatter())
             ax.tick_params(axis="y", which="minor", labelsize=7)
         ax.grid(alpha=0.3, axis="y")
-    axes[0][0].set_ylabel("planning time of found plans (s)")
+    for ax in grid[::PLOT_COLUMNS]:
+        ax.set_ylabel("planning time of found plans (s)")
     fig.tight_layout()
     p = out / "time_distribution.png"
     fig.savefig(p, dpi=110)
     plt.close(fig)
     paths.append(p)
     return paths
+
+
+PLOT_COLUMNS: int = 4
+"""Per-scenario subplots per row of the report's figures (a dozen scenarios: 3 rows)."""
+
+
+def _grid(plt, count: int, height: float):
+    """A figure with ``count`` subplots, PLOT_COLUMNS per row (unused cells hidden); the
+    axes in reading order."""
+    cols = min(count, PLOT_COLUMNS)
+    rows = -(-count // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, height * rows), squeeze=False)
+    flat = list(axes.ravel())
+    for ax in flat[count:]:
+        ax.set_visible(False)
+    return fig, flat[:count]
 
 
 def _parquet(rows: list[dict[str, Any]], path: Path) -> bool:
