@@ -122,6 +122,15 @@ def scenario_from_plan(plan: Plan) -> Scenario:
                     terrain=Terrain(holds, boxes), start_stance=first, goal=Goal())
 
 
+CAMERA_DISTANCE: float = 1.8
+"""Camera distance from the start stance's holds, in multiples of their spread plus the robot's
+longest limb reach (dimensionless)."""
+
+CAMERA_SIDE: tuple[float, float, float] = (0.35, -1.0, 0.55)
+"""Direction (world, unnormalised) the camera looks from, before the holds' facing direction is
+added: from the side (−y), slightly ahead and above."""
+
+
 class Viewer:
     """A Meshcat scene of one scenario (live or as static HTML).
 
@@ -146,6 +155,7 @@ class Viewer:
             self.viz.initViewer(viewer=self.vis)
             self.viz.loadViewerModel(rootNodeName="robot")
         self._draw_terrain()
+        self.frame_camera()
         self._stance_paths: list[str] = []
         self._region_cache: dict[tuple, tuple[np.ndarray, np.ndarray, TestSampleCache]] = {}
 
@@ -165,6 +175,28 @@ class Viewer:
             node = self.vis["holds"][f"h{i}"]
             node.set_object(g.Sphere(HOLD_RADIUS), g.MeshLambertMaterial(color=colour))
             node.set_transform(_translation(hold.position))
+
+    def frame_camera(self, contacts: Mapping[str, int] | None = None) -> None:
+        """Aim the camera at a stance's holds (the scenario's start by default) from a distance
+        that shows them and the robot: from the side and above on the ground, from the front of
+        a wall (the holds' mean normal)."""
+        contacts = self.scenario.start_stance if contacts is None else contacts
+        holds = [self.scenario.terrain.hold(h) for h in contacts.values()]
+        if not holds:
+            return
+        points = np.array([h.position for h in holds])
+        target = points.mean(axis=0)
+        size = float(np.max(np.linalg.norm(points - target, axis=1))) + max(
+            self.robot.limb_reach.values())
+        normal = np.mean([h.nu for h in holds], axis=0)
+        facing = np.array([normal[0], normal[1], 0.0])
+        direction = 2.0 * facing + np.array([CAMERA_SIDE[0], CAMERA_SIDE[1], CAMERA_SIDE[2]])
+        direction /= np.linalg.norm(direction)
+        offset = CAMERA_DISTANCE * size * direction
+        self.vis["/Cameras/default"].set_transform(_translation(target))
+        # The camera's own frame is three.js's (y up): world (x, y, z) is (x, z, -y) there.
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
 
     def mark_used_holds(self, used: set[int]) -> None:
         """Colour the holds a plan uses by friction, the others dark."""
