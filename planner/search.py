@@ -564,6 +564,10 @@ class StancePlanner:
         self.stats.time_total = time.perf_counter() - started
         stats = {"search": self.stats.to_dict(), "validity": self.validity_stats.to_dict(),
                  "equilibrium": self.backend.stats.to_dict(),
+                 # The TEST-SAMPLE caches that guide transition sampling, when the validity
+                 # checker asks another backend: their work is not the backend's.
+                 "guide": (None if self.guide is self.backend
+                           else self.guide.stats.to_dict()),
                  "equilibrium_backend": self.backend.name, "seed": self.settings.seed,
                  "time_limit": self.settings.time_limit, "message": message}
         if best is not None and node is None:
