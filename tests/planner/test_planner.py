@@ -134,18 +134,55 @@ def test_bad_plan_arguments_give_one_error_line_and_exit_2(capsys, argv):
 
 
 def test_the_heuristic_is_the_users_to_change(wall):
+    """A user's heuristic orders the search: once a stance with fl off its start hold exists,
+    the search expands such stances (h = 0) rather than the others (h = 10)."""
     sc, q0 = wall
     calls = []
+    start_fl = sc.start_stance["fl"]
 
     def h(robot, terrain, contacts, q):
-        calls.append(1)
-        return 0.0
+        calls.append(dict(contacts))
+        return 0.0 if contacts.get("fl", start_fl) != start_fl else 10.0
 
-    planner = StancePlanner(sc, PlannerSettings(time_limit=1, seed=0), heuristic=h)
+    expanded = []
+    planner = StancePlanner(sc, PlannerSettings(time_limit=8, seed=0), heuristic=h,
+                            progress=expanded.append)
     assert planner.heuristic is h
+    planner.solve(q0)
+    assert calls  # asked for every node
+    assert any(c.get("fl", start_fl) != start_fl for c in calls)
+    first = next(i for i, e in enumerate(expanded) if "h = 0.0" in e)
+    after = expanded[first:]
+    assert sum("h = 0.0" in e for e in after) > 0.8 * len(after)
     default = GoalHeuristic(sc.goal)
     assert default(sc.robot(), sc.terrain, sc.start_stance, q0) > 0
     assert make_backend("test-sample").name == "test-sample"
+
+
+def test_a_hold_goal_is_reached_by_putting_the_limb_on_the_hold(wall):
+    sc, q0 = wall
+    robot = sc.robot()
+    # A hold within fl's reach that no other limb stands on.
+    from robots import candidate_holds
+
+    target = candidate_holds(robot, sc.terrain, q0, "fl", set(sc.start_stance.values()))[0]
+    sc.goal = Goal(limb="fl", hold=target)
+    result = StancePlanner(sc, PlannerSettings(time_limit=60, seed=1)).solve(q0)
+    assert result.found, result.message
+    final = result.plan.stances[result.plan.steps[-1].stance]
+    assert {"limb": "fl", "hold": target} in final
+    assert verify_plan(result.plan).ok
+
+
+def test_the_search_restarts_when_every_transition_failed(wall, monkeypatch):
+    """With every transition sample failing, the frontier empties and the search restarts from
+    the start (fresh samples), until its time limit."""
+    sc, q0 = wall
+    planner = StancePlanner(sc, PlannerSettings(time_limit=3, seed=1))
+    monkeypatch.setattr(planner, "_sample", lambda *args, **kwargs: None)
+    result = planner.solve(q0)
+    assert not result.found
+    assert result.stats["search"]["restarts"] >= 1
 
 
 @pytest.mark.parametrize("name", available_scenarios())
