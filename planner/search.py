@@ -43,7 +43,8 @@ from robots import (
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
 from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
-from .plan import Plan, PlanStep
+from .plan import Plan
+from .plan_assembly import assemble_plan
 from .validity import StanceValidity, ValidityStats, stance_key
 
 log = logging.getLogger(__name__)
@@ -585,46 +586,10 @@ class StancePlanner:
             chain.append(n)
             n = n.parent
         chain.reverse()
-        stances: list[Contacts] = []
-        index: dict[tuple, int] = {}
-        steps: list[PlanStep] = []
-        robot = self.robot
-        for n in chain[1:]:
-            for contacts, path in n.steps:
-                key = stance_key(contacts)
-                if key not in index:
-                    index[key] = len(stances)
-                    stances.append(contacts)
-                steps.append(PlanStep(index[key], [robot.to_q(x) for x in path]))
-        # The plan ends standing in the final stance (one configuration), so that every stance
-        # change appears as a change of step.
-        final = chain[-1]
-        key = stance_key(final.contacts)
-        if key not in index:
-            index[key] = len(stances)
-            stances.append(final.contacts)
-        steps.append(PlanStep(index[key], [robot.to_q(final.x)]))
-        stats["stance_changes"] = max(0, len(steps) - 1)
-        return Plan(
-            robot=robot.load_name, urdf=str(robot.spec.urdf_path()),
-            mass=robot.mass,
-            gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in self.terrain.holds],
-            limbs={limb: g.to_plan() for limb, g in robot.contact_geometry.items()},
-            stances=[[{"limb": k, "hold": v} for k, v in sorted(s.items())] for s in stances],
-            steps=steps, boxes=[b.to_dict() for b in self.terrain.boxes],
-            package_dirs=robot.spec.package_dirs(),
-            srdf=str(robot.spec.srdf_path()) if robot.spec.srdf_path() else None,
-            ignored_pairs=[list(p) for p in robot.ignored_pairs],
-            extra_frames={name: {"parent": parent, "offset": list(offset)}
-                          for name, (parent, offset) in robot.spec.extra_frames.items()},
-            resolution=self.settings.resolution, stats=stats, **self._plan_extras())
-
-    def _plan_extras(self) -> dict[str, Any]:
-        """The plan-file keys of the contact model and the margin (see planner/plan.py)."""
-        return {"margin": self.settings.margin,
-                "start": [{"limb": k, "hold": v}
-                          for k, v in sorted(self.scenario.start_stance.items())],
-                "reference": self.robot.spec.reference}
+        steps = [step for n in chain[1:] for step in n.steps]
+        return assemble_plan(self.robot, self.terrain, steps, (node.contacts, node.x),
+                             start=self.scenario.start_stance, margin=self.settings.margin,
+                             resolution=self.settings.resolution, stats=stats)
 
 
 def plan_scenario(scenario: Scenario, settings: PlannerSettings | None = None, **kwargs: Any
