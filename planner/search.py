@@ -603,6 +603,5 @@ __all__ = [
     "PlanResult",
     "PlannerSettings",
     "StancePlanner",
-    "math",
     "plan_scenario",
 ]
