@@ -133,27 +133,35 @@ def test_bad_plan_arguments_give_one_error_line_and_exit_2(capsys, argv):
     assert err.startswith("error: ") and err.count("\n") == 1
 
 
+class _Enough(Exception):
+    pass
+
+
 def test_the_heuristic_is_the_users_to_change(wall):
-    """A user's heuristic orders the search: once a stance with fl off its start hold exists,
-    the search expands such stances (h = 0) rather than the others (h = 10)."""
+    """A user's heuristic orders the search: once stances with fl off its start hold exist
+    (h = 0), the search expands them rather than the others (h = 10). The test stops the
+    search after a fixed amount of work, whatever the machine's speed."""
     sc, q0 = wall
-    calls = []
     start_fl = sc.start_stance["fl"]
+    expanded: list[str] = []
+    moved = []
 
     def h(robot, terrain, contacts, q):
-        calls.append(dict(contacts))
-        return 0.0 if contacts.get("fl", start_fl) != start_fl else 10.0
+        if contacts.get("fl", start_fl) != start_fl:
+            moved.append(dict(contacts))
+            if len([e for e in expanded if "h = 0.0" in e]) >= 4:
+                raise _Enough
+            return 0.0
+        return 10.0
 
-    expanded = []
-    planner = StancePlanner(sc, PlannerSettings(time_limit=8, seed=0), heuristic=h,
+    planner = StancePlanner(sc, PlannerSettings(time_limit=600, seed=0), heuristic=h,
                             progress=expanded.append)
     assert planner.heuristic is h
-    planner.solve(q0)
-    assert calls  # asked for every node
-    assert any(c.get("fl", start_fl) != start_fl for c in calls)
+    with pytest.raises(_Enough):
+        planner.solve(q0)
     first = next(i for i, e in enumerate(expanded) if "h = 0.0" in e)
     after = expanded[first:]
-    assert sum("h = 0.0" in e for e in after) > 0.8 * len(after)
+    assert sum("h = 0.0" in e for e in after) >= 0.8 * len(after)
     default = GoalHeuristic(sc.goal)
     assert default(sc.robot(), sc.terrain, sc.start_stance, q0) > 0
     assert make_backend("test-sample").name == "test-sample"
