@@ -141,7 +141,8 @@ def test_the_heuristic_is_the_users_to_change(wall):
     """A user's heuristic orders the search: once stances with fl off its start hold exist
     (h = 0), the search expands them rather than the others (h = 10). The test stops the
     search after a fixed amount of work, whatever the machine's speed."""
-    sc, q0 = wall
+    _, q0 = wall
+    sc = load_scenario("climber-wall")  # its own goal (other tests change the fixture's)
     start_fl = sc.start_stance["fl"]
     expanded: list[str] = []
     moved = []
@@ -168,7 +169,8 @@ def test_the_heuristic_is_the_users_to_change(wall):
 
 
 def test_a_hold_goal_is_reached_by_putting_the_limb_on_the_hold(wall):
-    sc, q0 = wall
+    _, q0 = wall
+    sc = load_scenario("climber-wall")
     robot = sc.robot()
     # A hold within fl's reach that no other limb stands on.
     from robots import candidate_holds
