@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/stanceplan plan climber-wall --time-limit 120 --seed 1 \
+	$(BIN)/stanceplan plan climber-wall --time-limit 300 --seed 1 \
 		--out results/demo/plan.json --plot results/demo/cm_track.png \
 		--html results/demo/plan.html
 	$(BIN)/stanceplan verify results/demo/plan.json
