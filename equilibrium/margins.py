@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import InvalidQuery
+from .polygons import clip_half_plane
 
 
 @dataclass(frozen=True)
@@ -136,25 +137,6 @@ def triangle_distances(x: float, y: float, a: np.ndarray, w: np.ndarray,
 
 
 # ---------------------------------------------------------------------- erosion
-def _clip(poly: np.ndarray, n: np.ndarray, c: float) -> np.ndarray:
-    """Part of a convex polygon on the side nᵀz ≥ c (Sutherland–Hodgman, one half-plane)."""
-    if len(poly) == 0:
-        return poly
-    side = poly @ n - c
-    nxt, side_n = np.roll(poly, -1, axis=0), np.roll(side, -1)
-    keep = side >= 0.0
-    crosses = keep != (side_n >= 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(crosses, side / (side - side_n), 0.0)
-    both = np.empty((2 * len(poly), 2))
-    both[0::2] = poly
-    both[1::2] = poly + t[:, None] * (nxt - poly)
-    mask = np.empty(2 * len(poly), dtype=bool)
-    mask[0::2] = keep
-    mask[1::2] = crosses
-    return both[mask]
-
-
 PARALLEL_SINE: float = 1e-12
 """Sine of the angle (dimensionless) under which two consecutive edges of a polygon count as
 lying on one line when it is eroded (the less restrictive of the two is dropped)."""
@@ -228,7 +210,7 @@ def _intersect(n1: np.ndarray, c1: np.ndarray, n2: np.ndarray, c2: np.ndarray) -
 def _erode_by_clipping(v: np.ndarray, n: np.ndarray, c: np.ndarray) -> np.ndarray:
     out = v
     for i in range(len(n)):
-        out = _clip(out, n[i], float(c[i]))
+        out = clip_half_plane(out, n[i], float(c[i]))
         if len(out) < 3:
             return np.zeros((0, 2))
     return np.zeros((0, 2)) if polygon_is_flat(out) else out

@@ -388,28 +388,37 @@ def distance_to_segment(points: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.
     return np.linalg.norm(rel - s[:, None] * d[None, :], axis=1)
 
 
+def clip_half_plane(poly: np.ndarray, n: np.ndarray, c: float) -> np.ndarray:
+    """Part of a convex polygon (k×2, counter-clockwise) on the side nᵀz ≥ c: one step of
+    Sutherland–Hodgman clipping, vectorised over the polygon's vertices."""
+    if len(poly) == 0:
+        return poly
+    side = poly @ n - c
+    nxt, side_n = np.roll(poly, -1, axis=0), np.roll(side, -1)
+    keep = side >= 0.0
+    crosses = keep != (side_n >= 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(crosses, side / (side - side_n), 0.0)
+    both = np.empty((2 * len(poly), 2))
+    both[0::2] = poly
+    both[1::2] = poly + t[:, None] * (nxt - poly)
+    mask = np.empty(2 * len(poly), dtype=bool)
+    mask[0::2] = keep
+    mask[1::2] = crosses
+    return both[mask]
+
+
 def convex_intersection(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Intersection of two convex counter-clockwise polygons (Sutherland–Hodgman clipping of
-    ``a`` by each edge of ``b``, vectorised over ``a``'s vertices)."""
+    ``a`` by each edge of ``b``: :func:`clip_half_plane` with the edge's inward normal)."""
     out = np.asarray(a, dtype=float).reshape(-1, 2)
     clip = np.asarray(b, dtype=float).reshape(-1, 2)
     for i in range(len(clip)):
         if len(out) == 0:
             break
         p, q = clip[i], clip[(i + 1) % len(clip)]
-        side = (q[0] - p[0]) * (out[:, 1] - p[1]) - (q[1] - p[1]) * (out[:, 0] - p[0])
-        nxt, side_n = np.roll(out, -1, axis=0), np.roll(side, -1)
-        keep = side >= 0
-        crosses = keep != (side_n >= 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(crosses, side / (side - side_n), 0.0)
-        both = np.empty((2 * len(out), 2))
-        both[0::2] = out
-        both[1::2] = out + t[:, None] * (nxt - out)
-        mask = np.empty(2 * len(out), dtype=bool)
-        mask[0::2] = keep
-        mask[1::2] = crosses
-        out = both[mask]
+        n = np.array([p[1] - q[1], q[0] - p[0]])  # inward (left) normal of the edge p → q
+        out = clip_half_plane(out, n, float(n @ p))
     return out
 
 
