@@ -33,9 +33,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import clarabel
 import numpy as np
-import scipy.sparse as sp
 
 from equilibrium import (
     FeasibilitySolver,
@@ -48,6 +46,7 @@ from equilibrium import (
 )
 from equilibrium.margins import signed_distance
 from experiments.bench_equilibrium import sampling_box
+from experiments.independent_formulation import PaperSupport
 from experiments.paper.table import markdown_table, write_csv
 
 STANCE_DIR = Path(__file__).resolve().parent / "stances"
@@ -72,73 +71,17 @@ def log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-# ---------------------------------------------------------------------- second formulation
-class SecondFormulation:
-    """max aᵀy over the region ∩ box from the paper's matrices of eq. (6), forces in units of
-    the weight, with 4-dimensional cones ‖B_i x_i‖ ≤ u_iᵀ x_i (not equilibrium.conic_form)."""
-
-    def __init__(self, stance: Stance, box: float):
-        data = stance.socp_data()
-        n3 = data.A1.shape[1]
-        w = stance.weight
-        nv = n3 + 2
-        rows = [np.hstack([data.A1 * w, data.A2]) / w]
-        rhs = [data.t / w]
-        lin, lin_rhs = [], []
-        c = stance.centroid[:2]
-        for k in range(2):
-            for sgn in (1.0, -1.0):
-                r = np.zeros(nv)
-                r[n3 + k] = sgn
-                lin.append(r)
-                lin_rhs.append(box + sgn * c[k])
-        for i in range(stance.n_contacts):
-            fmax = data.max_normal_force[i]
-            if np.isfinite(fmax):
-                r = np.zeros(nv)
-                r[3 * i:3 * i + 3] = stance.contacts[i].nu
-                lin.append(r)
-                lin_rhs.append(fmax / w)
-        soc = []
-        for i in range(stance.n_contacts):
-            blk = np.zeros((4, nv))
-            blk[0, 3 * i:3 * i + 3] = -data.u[3 * i:3 * i + 3]
-            blk[1:, 3 * i:3 * i + 3] = -data.B[3 * i:3 * i + 3, 3 * i:3 * i + 3]
-            soc.append(blk)
-        A = np.vstack([*rows, *lin, *soc])
-        b = np.concatenate([*rhs, lin_rhs, np.zeros(4 * len(soc))])
-        cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(len(lin))]
-        cones += [clarabel.SecondOrderConeT(4)] * len(soc)
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.presolve_enable = False
-        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
-        self.n3 = n3
-        self._q = np.zeros(nv)
-        self._solver = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), self._q,
-                                              sp.csc_matrix(A), b, cones, settings)
-
-    def extremal(self, a: np.ndarray) -> np.ndarray | None:
-        """The extremal point in direction a (None unless Clarabel says Solved)."""
-        self._q[:] = 0.0
-        self._q[self.n3:] = -a
-        self._solver.update(q=self._q)
-        sol = self._solver.solve()
-        if sol.status == clarabel.SolverStatus.Solved:
-            return np.asarray(sol.x)[self.n3:].copy()
-        return None
-
-
 def independent_brackets(stance: Stance, points: np.ndarray, directions: int) -> np.ndarray:
     """k×2 array of (lower, upper) bounds on the signed distance of each point, from
-    ``directions`` support-function SOCPs of :class:`SecondFormulation`."""
-    oracle = SecondFormulation(stance, default_box_half_width(stance))
+    ``directions`` support-function SOCPs of the second formulation
+    (:class:`experiments.independent_formulation.PaperSupport`)."""
+    oracle = PaperSupport(stance, default_box_half_width(stance))
     dirs, ext = [], []
     for k in range(directions):
         a = np.array([math.cos(2 * math.pi * k / directions),
                       math.sin(2 * math.pi * k / directions)])
         v = oracle.extremal(a)
-        if v is not None:
+        if v is not None and not np.isnan(v).any():  # skip empty and stalled directions
             dirs.append(a)
             ext.append(v)
     A, V = np.array(dirs), np.array(ext)
