@@ -28,13 +28,13 @@ from .approximation import (
 from .clarabel_solver import FeasibilitySolver
 from .exceptions import InvalidQuery
 from .friction_models import FrictionModel
+from .local_certificate import certify_disc, nearest_refinable
 from .margins import (
     ErosionPair,
     MarginBounds,
     check_length,
     erode,
     signed_distance,
-    triangle_distances,
 )
 from .polygons import IN_GAP, INSIDE, OUTSIDE, distance_to_segment
 from .stance import Stance
@@ -63,25 +63,50 @@ def default_margin_accuracy(stance: Stance) -> float:
 
 
 class _Erosion:
-    """Y_inner and Y_outer eroded by one margin r, for O(log N) certificates; built from the
-    polygons of one :attr:`PolygonPair.version` (still sound, if less tight, after later
-    refinements: Y_inner only grows and Y_outer only shrinks)."""
+    """Y_inner and Y_outer eroded by one margin r, for O(log N) certificates (built lazily).
 
-    __slots__ = ("built_at", "locate", "locate_many", "r", "version")
+    Built from the polygons of one :attr:`PolygonPair.version`, it stays a *sound* certificate
+    after later refinements (Y_inner only grows and Y_outer only shrinks), if a less tight
+    one; ``misses`` counts the queries it failed to decide since, each then checked exactly
+    against the current polygons (:func:`certify_disc`). Before its first build it decides
+    nothing (``version`` −1).
+    """
 
-    def __init__(self, pair, r: float, built_at: int):
-        lookup = ErosionPair(erode(pair.inner_vertices(), r), erode(pair.outer_vertices(), r))
+    __slots__ = ("locate", "locate_many", "misses", "r", "version")
+
+    def __init__(self, r: float):
+        self.r = r
+        self.version = -1
+        self.misses = 0
+        self.locate = _undecided
+        self.locate_many = _undecided_many
+
+    def build(self, pair) -> None:
+        """Erode the current polygons (O(N) array work)."""
+        lookup = ErosionPair(erode(pair.inner_vertices(), self.r),
+                             erode(pair.outer_vertices(), self.r))
         self.locate = lookup.locate
         self.locate_many = lookup.locate_many
         self.version = pair.version
-        self.built_at = built_at
-        self.r = r
+        self.misses = 0
 
 
-REBUILD_QUERIES: int = 4
-"""A stale erosion (the polygons were refined since it was built) is rebuilt, at O(N) cost,
-only after this many queries per polygon vertex N (amortised O(1) per query); until then the
-queries it cannot decide are checked against the current polygons directly."""
+def _undecided(x: float, y: float) -> bool | None:
+    return None
+
+
+def _undecided_many(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    k = len(points)
+    return np.zeros(k, dtype=bool), np.zeros(k, dtype=bool)
+
+
+REBUILD_MISSES: int = 2
+"""A stale erosion (the polygons were refined since it was built) is rebuilt, at O(N) cost
+(about as much as 2N exact wedge checks), once it has left this many queries per polygon
+vertex N undecided since its last build: until then each such query is checked exactly with
+the current polygons (:func:`certify_disc`, O(log N) plus a few wedges). A rent-or-buy rule:
+rebuilds cost at most about as much as the stale lookups they save, however the refinements
+and queries interleave."""
 
 
 class TestSampleCache:
@@ -300,49 +325,38 @@ class TestSampleCache:
 
     # ------------------------------------------------------------------ margins
     def _erosion(self, r: float) -> _Erosion:
-        er = self._last_erosion
-        if er is None or er.r != r:
-            er = self._erosions.get(r)
-        pair = self._pair
-        assert pair is not None
-        if er is None or (er.version != pair.version
-                          and self.queries - er.built_at >= REBUILD_QUERIES * len(pair)):
-            if len(self._erosions) >= 64 and r not in self._erosions:
+        er = self._erosions.get(r)
+        if er is None:
+            if len(self._erosions) >= 64:
                 self._erosions.clear()
-            er = self._erosions[r] = _Erosion(pair, r, self.queries)
+            er = self._erosions[r] = _Erosion(r)
         self._last_erosion = er
         return er
 
-    def _certify(self, x: float, y: float, r: float) -> bool | None:
-        """Exact certificate with the current polygons: True, False, or None (undecided)."""
-        pair = self._pair
-        assert pair is not None
-        if signed_distance(pair.inner_vertices(), x, y) >= r:
-            return True
-        if signed_distance(pair.outer_vertices(), x, y) < r:
-            return False
-        return None
-
     def _contains_margin(self, x: float, y: float, r: float) -> bool:
         self.queries += 1
-        if self._pair is None:
+        pair = self._pair
+        if pair is None:
             self.approx.initialize()
-            self._pair = self.approx.pair
-            if self._pair is None:  # empty, a point or a segment: no disc fits
+            pair = self._pair = self.approx.pair
+            if pair is None:  # empty, a point or a segment: no disc fits
                 self.hits += 1
                 return False
         er = self._last_erosion
-        if er is None or er.r != r or er.version != self._pair.version:
+        if er is None or er.r != r:
             er = self._erosion(r)
         answer = er.locate(x, y)
         if answer is not None:
             self.hits += 1
             return answer
-        if er.version != self._pair.version:
-            answer = self._certify(x, y, r)
-            if answer is not None:
-                self.hits += 1
-                return answer
+        if er.version != pair.version:
+            er.misses += 1
+            if er.misses >= REBUILD_MISSES * len(pair):
+                er.build(pair)
+                answer = er.locate(x, y)
+                if answer is not None:
+                    self.hits += 1
+                    return answer
         return self._update_margin(x, y, r)
 
     def _contains_many_margin(self, pts: np.ndarray, r: float) -> np.ndarray:
@@ -355,6 +369,8 @@ class TestSampleCache:
             self.hits += k
             return np.zeros(k, dtype=bool)
         er = self._erosion(r)
+        if er.version != self._pair.version and k + er.misses >= REBUILD_MISSES * len(self._pair):
+            er.build(self._pair)  # one O(N) build for a batch that large
         yes, no = er.locate_many(pts)
         result = yes.copy()
         undecided = np.flatnonzero(~yes & ~no)
@@ -369,25 +385,19 @@ class TestSampleCache:
         ``reach`` (m), or None."""
         pair = self._pair
         assert pair is not None
-        a, w, b = pair.triangles()
-        dist = triangle_distances(x, y, a, w, b)
-        area = pair.areas()
-        candidates = (dist < reach) & (area > self.eps)
-        if not candidates.any():
-            return None
-        dist = np.where(candidates, dist, np.inf)
-        best = np.flatnonzero(dist == dist.min())
-        return int(best[np.argmax(area[best])])
+        return nearest_refinable(pair, x, y, reach, self.eps)
 
     def _update_margin(self, x: float, y: float, r: float) -> bool:
         """Refine the outer triangles the disc D((x, y), r) meets until a certificate holds."""
+        pair = self._pair
+        assert pair is not None
         start = time.perf_counter()
         iterations = 0
         while True:
-            answer = self._certify(x, y, r)
+            answer = certify_disc(pair, x, y, r)
             if answer is not None:
                 break
-            j = self._refinable(x, y, r)
+            j = nearest_refinable(pair, x, y, r, self.eps)
             if j is None:
                 self.declared += 1  # the ε rule: every triangle the disc meets is ≤ ε
                 answer = True

@@ -56,6 +56,11 @@ DEFAULT_MARGIN_ACCURACY: float = 1e-4
 """Default accuracy of certified margin bounds, relative (× length scale, m): TestSampleCache.
 margin refines until upper − lower is at most this (0.1 mm for a stance of 1 m)."""
 
+WEDGE_ANGLE_SLACK: float = 1e-9
+"""Angle (rad) added on each side of the angular range a disc subtends, seen from the polygon
+pair's centre, when the wedges it meets are looked up: round-off in atan2 and asin can then
+only add a wedge to the check (harmless), never leave one out."""
+
 MARGIN_POLYGON_SIDES: int = 16
 """Sides N of the regular polygon circumscribing a disc of radius r, whose vertices (at r /
 cos(π/N) from its centre) SocpPerQuery tests with one SOCP (8) each to certify a margin:
