@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from equilibrium import SolverError
+
 
 class RobotError(Exception):
     """Base class of every error raised by :mod:`robots`."""
@@ -107,3 +109,30 @@ class ContactDoesNotFit(RobotError, ValueError):
         self.limb, self.hold = limb, hold
         super().__init__(message or f"the contact of {limb} does not fit in the patch of hold "
                                     f"{hold!r}")
+
+
+class TorqueLimitError(RobotError, ValueError):
+    """Joint-torque limits that cannot be used: a joint without a positive finite limit (the
+    URDF's effort missing or 0), a negative or non-finite value, an unknown joint.
+
+    Attributes:
+        joint: the offending joint (``None`` when the problem is not one joint's).
+        value: its value as given (N·m), if any.
+    """
+
+    def __init__(self, message: str, *, joint: str | None = None, value: object = None):
+        self.joint, self.value = joint, value
+        super().__init__(message)
+
+
+class TorqueSolverError(RobotError, SolverError):
+    """Clarabel ended the torque-limited equilibrium SOCP with a status that says nothing about
+    feasibility (maximum iterations with a large residual, a numerical error), even after a
+    fresh solve: a failure, never an "infeasible" answer.
+
+    Attributes:
+        status: Clarabel's status, as text.
+    """
+
+    def __init__(self, message: str, *, status: str | None = None):
+        SolverError.__init__(self, message, status=status)

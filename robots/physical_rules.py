@@ -30,6 +30,11 @@ these tolerances; ``verify`` implements them with its own code on the exact geom
    consecutive steps share their boundary configuration.
 6. **Stance sequence.** A plan has at least one step; its first stance is the scenario's start;
    consecutive stances differ by exactly one contact added or removed.
+7. **Joint torques** (plans made with torque limits only; :mod:`robots.torques`). Some contact
+   forces in their friction cones and force limits balance gravity (eqs. 1–3) with joint
+   torques τ = g(q) − Σ J_iᵀ f_i within the limits, |τ_j| ≤ τ_max,j: the smallest achievable
+   largest ratio |τ_j| / τ_max,j is at most 1 (the planner) or 1 + :data:`TORQUE_RATIO_TOLERANCE`
+   (``verify``).
 """
 
 from __future__ import annotations
@@ -68,6 +73,12 @@ polygonal certificate of a disc needs that slack."""
 HEADING_FALLBACK_COSINE: float = 0.5
 """When world x projected on a hold's plane is shorter than this (dimensionless; the normal
 within 60° of ±x), the hold's reference heading is world z projected instead."""
+
+
+TORQUE_RATIO_TOLERANCE: float = 1e-4
+"""Largest excess (dimensionless) of a joint's torque ratio |τ_j| / τ_max,j over 1 that
+``verify`` accepts (0.01 % of the limit): the planner's own test accepts a ratio of at most 1,
+so this only covers the two solvers' accuracy."""
 
 
 def hold_frame(normal, yaw: float = 0.0) -> np.ndarray:

@@ -21,6 +21,18 @@ Format::
     points = [[0, 0, 0]]                          # optional: the point in the frame (m), or
                                                   #   ≥ 3 sole corners (a surface contact)
 
+    [torque_limits]                               # optional: the joint-torque limits of the
+                                                  #   torque test (robots.torques)
+    scale = 0.5                                   # optional: the URDF's effort limits × scale
+                                                  #   (dimensionless, > 0; default 1)
+    joints = { fl_knee = 4.0 }                    # optional: N·m (N for a prismatic joint) per
+                                                  #   joint, instead of the scaled URDF value
+
+With a ``[torque_limits]`` table every actuated joint must end with a positive finite limit:
+a joint whose URDF effort is missing (0) needs an entry in ``joints``; negative, zero or
+non-finite values and unknown joints are errors. The limits are resolved here, joint → N·m, in
+:attr:`RobotFileSpec.torque_limits`.
+
 Errors name the file and the field (``go2.toml: limbs.fl.frame: no frame 'FL_fot'; frames:
 ...``) and are :class:`robots.RobotFileError`.
 """
@@ -29,6 +41,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -38,10 +51,20 @@ from .catalog import RobotSpec
 from .contact_model import ContactGeometry
 from .exceptions import ModelDataError, RobotFileError
 from .paths import example_robot_data_robots, example_robot_data_share
+from .torques import UNLIMITED_EFFORT, actuated_joints
 
 _TOP = {"name", "description", "urdf", "srdf", "package_dirs", "reference", "reference_joints",
-        "limbs"}
+        "limbs", "torque_limits"}
 _LIMB = {"frame", "radius", "points"}
+_TORQUE = {"scale", "joints"}
+
+@dataclass(frozen=True)
+class RobotFileSpec(RobotSpec):
+    """A :class:`RobotSpec` read from a robot file, with what only robot files say."""
+
+    torque_limits: dict[str, float] | None = None
+    """Joint → torque limit (N·m) of every actuated joint, from ``[torque_limits]``; ``None``:
+    the file has none (the torque test then uses the URDF's effort limits)."""
 
 FRAMES_LISTED: int = 30
 """How many frame names an unknown-frame error lists at most."""
@@ -82,7 +105,7 @@ def _limb(name: str, raw: Any, path: Path) -> tuple[str, dict[str, Any]]:
     return raw["frame"], raw
 
 
-def load_robot_file(file: str | Path) -> RobotSpec:
+def load_robot_file(file: str | Path) -> RobotFileSpec:
     """Read and check a robot file; the :class:`RobotSpec` :class:`robots.Robot` builds from."""
     path = Path(file).expanduser()
     try:
@@ -153,9 +176,51 @@ def load_robot_file(file: str | Path) -> RobotSpec:
                 from None
         except ModelDataError as exn:
             raise _fail(path, f"limbs.{limb}", str(exn)) from None
-    return RobotSpec(name=name, urdf=str(urdf), srdf=None if srdf is None else str(srdf),
+    torque_limits = (_torque_limits(data["torque_limits"], model, path)
+                     if "torque_limits" in data else None)
+    return RobotFileSpec(name=name, urdf=str(urdf), srdf=None if srdf is None else str(srdf),
                      limbs=limbs, reference=reference, own=False,
                      description=str(data.get("description", f"robot file {path.name}")),
                      extra_package_dirs=tuple(str(d) for d in package_dirs),
                      reference_joints={k: float(v) for k, v in joints.items()},
-                     source=str(path))
+                     source=str(path), torque_limits=torque_limits)
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _torque_limits(raw: Any, model: pin.Model, path: Path) -> dict[str, float]:
+    """``[torque_limits]`` → joint → N·m for every actuated joint (model order)."""
+    if not isinstance(raw, dict):
+        raise _fail(path, "torque_limits", "must be a table (scale = ..., joints = {...})")
+    unknown = sorted(set(raw) - _TORQUE)
+    if unknown:
+        raise _fail(path, f"torque_limits.{unknown[0]}", f"unknown field (expected one of "
+                                                         f"{sorted(_TORQUE)})")
+    scale = raw.get("scale", 1.0)
+    if not _number(scale) or not math.isfinite(scale) or scale <= 0:
+        raise _fail(path, "torque_limits.scale", f"must be a positive number, got {scale!r}")
+    given = raw.get("joints", {})
+    if not isinstance(given, dict):
+        raise _fail(path, "torque_limits.joints", "must be a table of joint name = N·m")
+    joints = actuated_joints(model)
+    names = [n for n, _ in joints]
+    for joint, value in given.items():
+        where = f"torque_limits.joints.{joint}"
+        if joint not in names:
+            raise _fail(path, where, f"no joint {joint!r}; joints: {', '.join(names)}")
+        if not _number(value) or not math.isfinite(value) or value <= 0:
+            raise _fail(path, where, f"must be a positive torque limit (N·m), got {value!r}")
+    out: dict[str, float] = {}
+    for joint, iv in joints:
+        if joint in given:
+            out[joint] = float(given[joint])
+            continue
+        effort = float(model.effortLimit[iv])
+        if not (math.isfinite(effort) and 0 < effort < UNLIMITED_EFFORT):
+            raise _fail(path, "torque_limits.joints", f"no limit for joint {joint!r}: its URDF "
+                                                      f"effort is missing ({effort:g}); give "
+                                                      "one here (N·m)")
+        out[joint] = float(scale) * effort
+    return out
