@@ -11,6 +11,7 @@ The file is self-contained, so that anyone can check it with Pinocchio alone::
      "steps": [{"stance": 0, "path": [q, q, ...]}, ...],           # q: Pinocchio order
      "start": [{"limb": "fl", "hold": 3}, ...],                    # optional: start stance
      "margin": 0.0,                                                # m, equilibrium margin
+     "torque_limits": true, "joint_torque_limits": {"fl_knee": 5.0, ...},  # optional, N·m
      "package_dirs": [...], "srdf": "/abs/path.srdf",              # to rebuild the model
      "reference": "standing",                                      # optional SRDF posture
      "ignored_pairs": [["link_a_0", "link_b_0"], ...],             # planner's, informative
@@ -46,6 +47,11 @@ Keys:
   configuration.
 * ``start`` (optional): the scenario's start stance, as a list of ``{limb, hold}``.
 * ``margin`` (m ≥ 0, default 0): the distance the CM keeps from the support region's boundary.
+* ``torque_limits`` (optional, default false): the plan was made with joint-torque limits
+  (:mod:`robots.torques`, rule 7): at every configuration some contact forces balance gravity
+  with every joint's |τ_j| within ``joint_torque_limits``, joint → τ_max (N·m, N for a
+  prismatic joint; positive, finite; every actuated joint), the limits used. ``verify`` then
+  checks them. Files without these keys (older ones) were made without torque limits.
 * ``ignored_pairs`` (self pairs the planner did not check; ``verify`` never reads it),
   ``extra_frames`` (contact frames the URDF lacks: name → parent frame and offset, m),
   ``resolution`` (the planner's interpolation step), ``stats`` (free-form).
@@ -211,6 +217,28 @@ def _stance_list(value: Any, key: str, limbs: dict, n_holds: int,
     return list(value)
 
 
+def _torque_limits(data: dict[str, Any], where: str | None) -> tuple[bool, dict[str, float]]:
+    """The ``torque_limits`` flag and ``joint_torque_limits`` (joint → N·m, each > 0)."""
+    flag = data.get("torque_limits", False)
+    if not isinstance(flag, bool):
+        raise PlanFileError(f"torque_limits: true or false, got {flag!r}", path=where)
+    raw = data.get("joint_torque_limits", {})
+    if not isinstance(raw, dict):
+        raise PlanFileError("joint_torque_limits: an object joint -> N·m", path=where)
+    limits = {}
+    for joint, value in raw.items():
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and math.isfinite(value) and value > 0
+        if not ok:
+            raise PlanFileError(f"joint_torque_limits.{joint}: a positive torque limit (N·m), "
+                                f"got {value!r}", path=where)
+        limits[str(joint)] = float(value)
+    if flag and not limits:
+        raise PlanFileError("torque_limits: true needs joint_torque_limits (joint -> N·m)",
+                            path=where)
+    return flag, limits
+
+
 @dataclass
 class PlanStep:
     """One step: a stance (index into :attr:`Plan.stances`) and its configuration path."""
@@ -245,6 +273,8 @@ class Plan:
     margin: float = 0.0
     start: list[dict[str, Any]] | None = None
     reference: str | None = None
+    torque_limits: bool = False
+    joint_torque_limits: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # Contact-geometry objects (e.g. robots' ContactGeometry) are stored in file form.
@@ -278,6 +308,9 @@ class Plan:
             out["start"] = self.start
         if self.reference is not None:
             out["reference"] = self.reference
+        if self.torque_limits:
+            out["torque_limits"] = True
+            out["joint_torque_limits"] = dict(self.joint_torque_limits)
         return out
 
     def save(self, path: str | Path) -> None:
@@ -341,6 +374,7 @@ class Plan:
             reference = data.get("reference")
             if reference is not None and not isinstance(reference, str):
                 raise PlanFileError("reference: an SRDF posture name", path=where)
+            torque_limits, joint_limits = _torque_limits(data, where)
             return cls(robot=str(data["robot"]), urdf=str(data["urdf"]),
                        mass=float(data["mass"]), gravity=[float(g) for g in data["gravity"]],
                        holds=holds, limbs=limbs, stances=stances, steps=steps,
@@ -351,7 +385,8 @@ class Plan:
                        extra_frames=dict(data.get("extra_frames", {})),
                        resolution=resolution,
                        stats=dict(data["stats"]), margin=margin, start=start,
-                       reference=reference)
+                       reference=reference, torque_limits=torque_limits,
+                       joint_torque_limits=joint_limits)
         except PlanFileError:
             raise
         except (KeyError, TypeError, ValueError) as exn:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from robots import Robot, Terrain
+from robots.torques import joint_torque_limits
 
 from .plan import Plan, PlanStep
 from .validity import stance_key
@@ -25,9 +26,12 @@ Contacts = dict[str, int]
 def assemble_plan(robot: Robot, terrain: Terrain,
                   steps: Sequence[tuple[Mapping[str, int], Sequence[np.ndarray]]],
                   final: tuple[Mapping[str, int], np.ndarray], *, start: Mapping[str, int],
-                  margin: float, resolution: float, stats: dict[str, Any]) -> Plan:
+                  margin: float, resolution: float, stats: dict[str, Any],
+                  torque_limits: bool = False) -> Plan:
     """The plan of a search's steps (stance, path in planner coordinates), ending standing at
-    ``final`` (stance, coordinates); ``stats`` gets its ``stance_changes``."""
+    ``final`` (stance, coordinates); ``stats`` gets its ``stance_changes``. With
+    ``torque_limits`` the plan records the robot's limits (:func:`robots.torques.
+    joint_torque_limits`), joint → N·m."""
     stances: list[Contacts] = []
     index: dict[tuple, int] = {}
     out: list[PlanStep] = []
@@ -56,4 +60,5 @@ def assemble_plan(robot: Robot, terrain: Terrain,
                       for name, (parent, offset) in robot.spec.extra_frames.items()},
         resolution=resolution, stats=stats, margin=margin,
         start=[{"limb": k, "hold": v} for k, v in sorted(start.items())],
-        reference=robot.spec.reference)
+        reference=robot.spec.reference, torque_limits=torque_limits,
+        joint_torque_limits=joint_torque_limits(robot).as_dict() if torque_limits else {})

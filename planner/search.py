@@ -141,6 +141,8 @@ class PlannerSettings:
     max_contacts_removed_to: int = 3
     margin: float = DEFAULT_MARGIN
     """Equilibrium margin (m): the CM's distance from the support region's boundary."""
+    torque_limits: bool = False
+    """Whether the motors must hold every configuration (joint-torque limits, robots.torques)."""
 
 
 @dataclass
@@ -243,7 +245,8 @@ class StancePlanner:
         if key not in self._validity:
             self._validity[key] = StanceValidity(
                 self.robot, self.terrain, contacts, self.equilibrium_stance(contacts),
-                self.backend, self.checker, self.validity_stats, self.settings.margin)
+                self.backend, self.checker, self.validity_stats, self.settings.margin,
+                torque_limits=self.settings.torque_limits)
         return self._validity[key]
 
     def guide_cache(self, contacts: Contacts) -> TestSampleCache:
@@ -588,7 +591,8 @@ class StancePlanner:
         steps = [step for n in chain[1:] for step in n.steps]
         return assemble_plan(self.robot, self.terrain, steps, (node.contacts, node.x),
                              start=self.scenario.start_stance, margin=self.settings.margin,
-                             resolution=self.settings.resolution, stats=stats)
+                             resolution=self.settings.resolution, stats=stats,
+                             torque_limits=self.settings.torque_limits)
 
 
 def plan_scenario(scenario: Scenario, settings: PlannerSettings | None = None, **kwargs: Any

@@ -1,11 +1,15 @@
-"""The state-validity test of F_σ: joint limits, equilibrium, collisions (cheapest first).
+"""The state-validity test of F_σ: joint limits, equilibrium, collisions, torques (cheapest first).
 
 A configuration is valid for stance σ when its joints are within limits, its CM is at least the
 planner's margin inside σ's support region (asked of the equilibrium backend, per stance), and
 nothing touches the terrain but the active contact features (:mod:`robots.physical_rules`,
 rule 2; :class:`robots.CollisionChecker`): σ's contacts, and while a limb swings, its feature at
-the hold it lifts off or touches down on (:meth:`StanceValidity.swinging`). Collisions are
-checked last: they cost 30–600 µs, the others about 1 µs.
+the hold it lifts off or touches down on (:meth:`StanceValidity.swinging`). With
+``torque_limits``, the motors must also hold it (rule 7, :mod:`robots.torques`: one SOCP of
+contact forces and joint torques, built once per stance, at each configuration that passed the
+other tests). The support region stays the fast necessary check: a CM outside it can be held by
+no torques. Order, cheapest first: limits and the CM (about 1 µs, a cache hit), collisions
+(30–600 µs; the climber's ~60–160 µs), the torque SOCP last (the climber's ~200–400 µs).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from equilibrium import Stance
 from robots import CollisionChecker, Robot, Terrain
 from robots.collision import stance_features
 from robots.physical_rules import LIMIT_TOLERANCE
+from robots.torques import TorqueEquilibrium, TorqueLimits, joint_torque_limits
 
 from .equilibrium_backends import EquilibriumBackend
 
@@ -34,8 +39,14 @@ class ValidityStats:
     limit_failures: int = 0
     equilibrium_failures: int = 0
     collision_failures: int = 0
+    torque_failures: int = 0
+    """Configurations in equilibrium and collision-free that the motors cannot hold."""
+    torque_checks: int = 0
+    """Torque SOCPs solved (with ``torque_limits`` only)."""
     time: float = 0.0
     """Seconds spent in :meth:`StanceValidity.valid_q` (all stages)."""
+    torque_time: float = 0.0
+    """Seconds of that spent in the torque SOCPs."""
 
     def to_dict(self) -> dict[str, int]:
         """Plain-data form."""
@@ -58,11 +69,14 @@ class StanceValidity:
         checker: collision checker.
         stats: counters shared by every stance of a search.
         margin: the CM's required distance (m) inside the support region.
+        torque_limits: whether the motors must hold each configuration (rule 7).
+        limits: the torque limits (default: :func:`robots.torques.joint_torque_limits`).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, contacts: dict[str, int], stance: Stance,
                  backend: EquilibriumBackend, checker: CollisionChecker, stats: ValidityStats,
-                 margin: float = 0.0):
+                 margin: float = 0.0, torque_limits: bool = False,
+                 limits: TorqueLimits | None = None):
         self.robot = robot
         self.terrain = terrain
         self.contacts = dict(contacts)
@@ -77,6 +91,18 @@ class StanceValidity:
         self._upper = robot.upper + LIMIT_TOLERANCE
         self._model = robot.model
         self._data = robot.model.createData()
+        self.torque_limits = bool(torque_limits)
+        self.limits = (limits if limits is not None or not torque_limits
+                       else joint_torque_limits(robot))
+        self._torques: TorqueEquilibrium | None = None
+
+    @property
+    def torques(self) -> TorqueEquilibrium:
+        """The stance's torque SOCP (built at its first use)."""
+        if self._torques is None:
+            self._torques = TorqueEquilibrium(self.robot, self.terrain, self.contacts,
+                                              self.limits)
+        return self._torques
 
     @contextmanager
     def swinging(self, limb: str, holds: Sequence[int]) -> Iterator[None]:
@@ -111,6 +137,14 @@ class StanceValidity:
             if self.checker.in_collision(q, self.features):
                 stats.collision_failures += 1
                 return False
+            if self.torque_limits:
+                t1 = perf_counter()
+                held = self.torques.solve(q).feasible
+                stats.torque_checks += 1
+                stats.torque_time += perf_counter() - t1
+                if not held:
+                    stats.torque_failures += 1
+                    return False
             return True
         finally:
             stats.time += perf_counter() - t0

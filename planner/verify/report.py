@@ -14,6 +14,7 @@ from robots.physical_rules import (
     PENETRATION_TOLERANCE,
     SOLE_TILT_TOLERANCE,
     SURFACE_TOLERANCE,
+    TORQUE_RATIO_TOLERANCE,
 )
 
 MASS_RELATIVE_TOLERANCE: float = 1e-6
@@ -40,6 +41,8 @@ KINDS: dict[str, tuple[str, str]] = {
                         "the first stance is the start"),
     "empty steps": ("", "at least one step"),
     "mass": ("relative difference", f"tolerance {MASS_RELATIVE_TOLERANCE:g}"),
+    "torque": ("ratio |τ|/τ_max", f"tolerance 1 + {TORQUE_RATIO_TOLERANCE:g}; fresh SOCP of "
+               "contact forces and joint torques, plans made with torque limits"),
     "solver failure": ("SOCPs", "Clarabel status other than solved or primal infeasible"),
     "model": ("", "every geometry sampled, gravity along -z"),
 }
@@ -47,7 +50,7 @@ KINDS: dict[str, tuple[str, str]] = {
 :meth:`VerifyReport.lines`."""
 
 MEASURED: frozenset[str] = frozenset({"contact", "sole tilt", "patch", "joint limit",
-                                      "continuity", "mass"})
+                                      "continuity", "mass", "torque"})
 """Kinds whose largest value is measured on every configuration, violation or not."""
 
 
@@ -74,6 +77,8 @@ class VerifyReport:
     """Checks skipped, and facts about the check (certificate size, dropped pairs)."""
     worst_depth_outside_features: float = 0.0
     worst_depth_inside_features: float = 0.0
+    skipped: dict[str, str] = field(default_factory=dict)
+    """Kinds not checked → why (``torque`` for a plan made without torque limits)."""
 
     # ------------------------------------------------------------------ recording
     def measure(self, kind: str, value: float) -> None:
@@ -119,6 +124,11 @@ class VerifyReport:
         return self.count("equilibrium")
 
     @property
+    def worst_torque_ratio(self) -> float:
+        """Largest |τ_j| / τ_max,j needed (0 if torques were not checked)."""
+        return self.tallies["torque"].largest_seen
+
+    @property
     def worst_contact_error(self) -> float:
         """Largest contact error seen (m)."""
         return self.tallies["contact"].largest_seen
@@ -139,7 +149,9 @@ class VerifyReport:
         out = [f"configurations: {self.configurations}"]
         for kind, (unit, rule) in KINDS.items():
             t = self.tallies[kind]
-            if t.count:
+            if kind in self.skipped and not t.count:
+                out.append(f"{kind}: not checked ({self.skipped[kind]})")
+            elif t.count:
                 plural = "violation" if t.count == 1 else "violations"
                 out.append(f"{kind}: {t.count} {plural}, worst {t.worst:.3g} {unit} ({rule}): "
                            f"{t.worst_message}")

@@ -16,6 +16,7 @@ from robots.physical_rules import (
     PENETRATION_TOLERANCE,
     SOLE_TILT_TOLERANCE,
     SURFACE_TOLERANCE,
+    TORQUE_RATIO_TOLERANCE,
 )
 
 from ..plan import Plan, configuration_distance
@@ -38,6 +39,7 @@ from .penetration import (
     surface_samples,
 )
 from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
+from .torques import TorqueAnswer, TorqueChecker, TorquePoint
 
 GRAVITY_DIRECTION_TOLERANCE: float = 1e-9
 """Largest horizontal part (relative, dimensionless) of the plan's gravity vector."""
@@ -109,6 +111,7 @@ def verify_plan(plan: Plan) -> VerifyReport:
                                            "terrain collisions not checked for it")
     weight = vm.mass * float(np.linalg.norm(plan.gravity))
     certificate_ring = len(certificate_points(np.zeros(2), plan.margin)) - 1
+    torques = _torque_checker(plan, vm, holds, report)
     previous_end = None
     for step_i, step in enumerate(plan.steps):
         contacts = plan.stances[step.stance]
@@ -144,16 +147,54 @@ def verify_plan(plan: Plan) -> VerifyReport:
                     report.measure("continuity", d)
             prev = q
             _check_configuration(plan, vm, report, holds, terrain, samples, shapes, contacts,
-                                 q, where, weight, certificate_ring)
+                                 q, where, weight, certificate_ring, torques)
         previous_end = step.path[-1]
     return report
+
+
+def _torque_checker(plan: Plan, vm: VerifyModel, holds: list[HoldGeometry],
+                    report: VerifyReport) -> TorqueChecker | None:
+    """Rule 7's checker, for a plan made with torque limits (else the kind is skipped)."""
+    if not plan.torque_limits:
+        report.skipped["torque"] = "the plan was made without torque limits"
+        return None
+    checker = TorqueChecker(vm.model, plan.joint_torque_limits,
+                            {i: h.max_normal_force for i, h in enumerate(holds)},
+                            np.asarray(plan.gravity, dtype=float))
+    if checker.missing or checker.unknown:
+        what = (f"no limit for joint {checker.missing[0]!r}" if checker.missing
+                else f"a limit for {checker.unknown[0]!r}, which is not a joint of the URDF")
+        report.violation("model", 1.0, f"joint_torque_limits: {what}: torques not checked")
+        report.skipped["torque"] = "the plan's joint_torque_limits do not match the URDF"
+        return None
+    low, high = float(np.min(checker.tau_max)), float(np.max(checker.tau_max))
+    report.notes.append(f"torque limits: {len(checker.joints)} joints, {low:g}–{high:g} N·m "
+                        f"(the plan's joint_torque_limits), checked with a fresh SOCP")
+    return checker
+
+
+def _check_torques(torques: TorqueChecker, report: VerifyReport, q: np.ndarray,
+                   points: list[TorquePoint], where: str) -> None:
+    """Rule 7 at one configuration."""
+    result = torques.check(q, points)
+    if result.answer is TorqueAnswer.SOLVER_FAILED:
+        report.violation("solver failure", 1.0, f"{where}: torque SOCP failed ({result.status})")
+    elif result.answer is TorqueAnswer.NO_EQUILIBRIUM:
+        report.violation("torque", math.inf, f"{where}: no contact forces at the contact "
+                                             "points balance gravity")
+    elif result.ratio > 1.0 + TORQUE_RATIO_TOLERANCE:
+        report.violation("torque", result.ratio,
+                         f"{where}: joint {result.joint} needs {result.required:.3g} N·m, "
+                         f"limit {result.available:.3g} N·m (ratio {result.ratio:.3f})")
+    else:
+        report.measure("torque", result.ratio)
 
 
 def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
                          holds: list[HoldGeometry], terrain: TerrainBoxes,
                          samples: list[SampledGeometry], shapes: list[np.ndarray],
                          contacts: list[dict], q: np.ndarray, where: str, weight: float,
-                         certificate_ring: int) -> None:
+                         certificate_ring: int, torques: TorqueChecker | None = None) -> None:
     model, data, gmodel, gdata = vm.model, vm.data, vm.geometry, vm.geometry_data
     pin.framesForwardKinematics(model, data, q)
     # joint limits (rule 4)
@@ -165,6 +206,7 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         report.measure("joint limit", viol)
     # contacts (rule 1)
     points, normals, friction, hold_of = [], [], [], []
+    torque_points: list[TorquePoint] = []
     for c in contacts:
         limb, h = c["limb"], int(c["hold"])
         oMf = data.oMf[vm.frames[limb]]
@@ -185,6 +227,8 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
                              f"{where}: {limb} {err.patch:.3g} m outside hold {h}'s patch")
         else:
             report.measure("patch", err.patch)
+        torque_points += [TorquePoint(vm.frames[limb], p, holds[h].normal, holds[h].friction, h)
+                          for p in err.points]
         pts = holds[h].position[None, :] if vm.limbs[limb].kind == "point" else err.points
         points.append(pts)
         normals += [holds[h].normal] * len(pts)
@@ -241,6 +285,8 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         report.violation("equilibrium", 1.0, f"{where}: CM {np.round(com, 4).tolist()} not in "
                                              "static equilibrium")
         return
+    if torques is not None:
+        _check_torques(torques, report, q, torque_points, where)
     outside, failed = 0, 0
     for p in queries[1:]:
         answer, status = problem.solve(p)
