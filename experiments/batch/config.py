@@ -18,6 +18,7 @@ Format (only ``[grid]`` is required; every other table and key is optional)::
     resolution = 0.05
     step_time_limit = 1.5
     guided = [true, false]
+    torque_limits = [false, true]       # bool settings take true/false (robots.torques)
 
     [run]
     verify = true                       # re-check every found plan (stanceplan verify)

@@ -9,6 +9,9 @@ Subcommands (``stanceplan SUBCOMMAND --help`` for each), one module per group:
   the distance to the region's boundary, as CSV ``x,y,lower,upper``).
 * :mod:`.robot_cmds`: ``robots``; ``scenario list|show``.
 * :mod:`.planning_cmds`: ``plan SCENARIO [--margin R] ...``; ``verify plan.json``; ``view``.
+* :mod:`.torque_cmds`: ``torques PLAN.json [--plot FILE.png]`` (the largest joint-torque ratio
+  |τ_j| / τ_max,j per step, recomputed with the minimum-max-ratio SOCP of
+  :mod:`robots.torques`; exit 1 when some configuration is over its limits).
 * :mod:`.experiment_cmds`: ``experiment paper|run|report``.
 
 Exit status (:mod:`.common`): 0 success; 1 no plan found or plan not verified; 2 bad input
@@ -43,6 +46,7 @@ from .equilibrium_cmds import add_margin, add_region, add_test, cmd_margin, cmd_
 from .experiment_cmds import add_experiment_parsers, cmd_experiment
 from .planning_cmds import add_planning_parsers, cmd_plan, cmd_verify, cmd_view
 from .robot_cmds import add_robot_parsers, cmd_robots, cmd_scenario
+from .torque_cmds import add_torque_parsers, cmd_torques
 
 __all__ = [
     "COMMANDS",
@@ -61,6 +65,7 @@ __all__ = [
     "cmd_robots",
     "cmd_scenario",
     "cmd_test",
+    "cmd_torques",
     "cmd_verify",
     "cmd_view",
     "main",
@@ -84,13 +89,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_margin(sub, EXIT_CODES_EPILOG)
     add_robot_parsers(sub, EXIT_CODES_EPILOG)
     add_planning_parsers(sub, EXIT_CODES_EPILOG)
+    add_torque_parsers(sub, EXIT_CODES_EPILOG)
     add_experiment_parsers(sub, EXIT_CODES_EPILOG)
     return parser
 
 
 COMMANDS = {"region": cmd_region, "test": cmd_test, "margin": cmd_margin,
             "experiment": cmd_experiment, "robots": cmd_robots, "scenario": cmd_scenario,
-            "verify": cmd_verify, "plan": cmd_plan, "view": cmd_view}
+            "verify": cmd_verify, "plan": cmd_plan, "view": cmd_view, "torques": cmd_torques}
 
 
 def _is_bad_input(exn: BaseException) -> bool:

@@ -45,6 +45,11 @@ def add_planning_parsers(sub, epilog: str) -> None:
     plan.add_argument("--margin", type=_nonnegative_float("--margin"), default=DEFAULT_MARGIN,
                       metavar="R", help="equilibrium margin in m: the CM stays at least R "
                       f"inside every stance's support region (default {DEFAULT_MARGIN:g})")
+    plan.add_argument("--torque-limits", action="store_true",
+                      help="the motors must hold every configuration: contact forces in their "
+                      "friction cones with every joint torque within its limit (N·m; the "
+                      "robot file's [torque_limits], else the URDF's effort limits); the plan "
+                      "records the limits and verify checks them (default off)")
     plan.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -82,13 +87,19 @@ def cmd_plan(args: argparse.Namespace) -> int:
     settings = PlannerSettings(time_limit=args.time_limit, seed=args.seed,
                                equilibrium=args.equilibrium, planner=args.planner,
                                resolution=args.resolution, guided=not args.no_guided,
-                               margin=args.margin)
+                               margin=args.margin, torque_limits=args.torque_limits)
     heuristic = GoalHeuristic(scenario.goal, weight=args.heuristic_weight)
     progress = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.out:
         _ensure_parent(args.out)
+    if args.torque_limits:
+        from robots.torques import joint_torque_limits
+
+        limits = joint_torque_limits(scenario.robot())  # missing limits: bad input, before any work
     print(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
-          f"seed {args.seed}, equilibrium {args.equilibrium}", file=sys.stderr)
+          f"seed {args.seed}, equilibrium {args.equilibrium}"
+          + (f", torque limits {min(limits.values):g}–{max(limits.values):g} N·m"
+             if args.torque_limits else ""), file=sys.stderr)
     result = StancePlanner(scenario, settings, heuristic=heuristic, progress=progress).solve()
     s = result.stats
     eq = s["equilibrium"]
@@ -98,7 +109,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
           f"{search['time_total']:.1f} s; validity checks {s['validity']['checks']}, "
           f"CM queries {eq['queries']}, SOCPs {eq['socps']} ({100 * eq['socp_fraction']:.2f} %), "
           f"transitions tried {search['transitions_tried']}, failed "
-          f"{search['transitions_failed']}")
+          f"{search['transitions_failed']}"
+          + (f"; torque SOCPs {s['validity']['torque_checks']}, rejected "
+             f"{s['validity']['torque_failures']}" if args.torque_limits else ""))
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")
