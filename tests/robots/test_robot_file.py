@@ -87,6 +87,10 @@ def bad_file(tmp_path: Path, old: str, new: str) -> Path:
     ('radius = 0.0263\n\n[limbs.hr]', 'radius = -1.0\n\n[limbs.hr]', "limbs.hl"),
     ('reference = "standing"', 'reference = "sitting"', "reference"),
     ('name = "go2"', 'nmae = "go2"', "nmae"),
+    ('frame = "RR_foot"\nradius = 0.0263', 'frame = "RR_foot"\nradius = 0.0263\n'
+     '[torque_limits]\njoints = { FL_calf_joint = -5.0 }', "torque_limits.joints.FL_calf_joint"),
+    ('frame = "RR_foot"\nradius = 0.0263', 'frame = "RR_foot"\nradius = 0.0263\n'
+     '[torque_limits]\nscale = 0', "torque_limits.scale"),
 ])
 def test_bad_robot_files_give_one_error_line_naming_the_file_and_field(tmp_path, capsys, old,
                                                                        new, field):
@@ -106,3 +110,17 @@ def test_a_scenario_naming_a_bad_robot_file_names_its_robot_field(tmp_path):
                                                      f'robot = "{robot_file.name}"'))
     with pytest.raises(ScenarioError, match=r"robot: .*limbs\.hl\.frame"):
         load_scenario(scenario)
+
+
+def test_a_robot_file_gives_torque_limits_over_the_urdf_effort_limits(tmp_path):
+    from robots.torques import joint_torque_limits, urdf_torque_limits
+
+    path = bad_file(tmp_path, 'frame = "RR_foot"\nradius = 0.0263',
+                    'frame = "RR_foot"\nradius = 0.0263\n[torque_limits]\nscale = 0.5\n'
+                    'joints = { FL_calf_joint = 9.0 }')
+    robot = load(str(path), fresh=True)
+    urdf = urdf_torque_limits(robot.model)
+    limits = joint_torque_limits(robot)
+    assert limits["FL_calf_joint"] == 9.0
+    assert limits["FR_calf_joint"] == pytest.approx(0.5 * urdf["FR_calf_joint"])
+    assert joint_torque_limits(load("go2")).as_dict() == urdf.as_dict()  # no table: the URDF's
