@@ -8,8 +8,9 @@ the baselines the paper compares with. It depends only on numpy, scipy and Clara
 
 import logging
 
-from .approximation import RegionApproximation, RegionStatus, Shape, default_box_half_width
+from .approximation import RegionApproximation, RegionStatus, Shape
 from .baselines import PolygonLookup, SocpPerQuery, linearized_region, support_polygon
+from .bounding_box import BOX_GROWTH_FACTOR, BOX_GROWTH_LIMIT, default_box_half_width
 from .bounds import (
     PROJECT_BOUND_CONSTANT,
     theorem1_bound,
@@ -56,6 +57,8 @@ from .test_sample import TestSampleCache, default_margin_accuracy, default_test_
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
+    "BOX_GROWTH_FACTOR",
+    "BOX_GROWTH_LIMIT",
     "PROJECT_BOUND_CONSTANT",
     "STANDARD_GRAVITY",
     "CacheFileError",

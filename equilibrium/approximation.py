@@ -18,23 +18,19 @@ from typing import Protocol
 
 import numpy as np
 
+from .bounding_box import MAX_BOX_FACTOR, default_box_half_width
 from .clarabel_solver import ExtremalPoint, ExtremalPointSolver, SolveStatus
 from .exceptions import InvalidParameter, NotAPolygon, SolverError
 from .friction_models import FrictionCone, FrictionModel
 from .polygons import PolygonPair, SupportPoint, distance_to_segment
 from .stance import Stance
 from .tolerances import (
-    DEFAULT_BOX_FACTOR,
     DEGENERATE_WIDTH,
     EDGE_EXACT,
     EXACT_AREA_FLOOR,
 )
 
 log = logging.getLogger(__name__)
-
-MAX_BOX_FACTOR: float = 1e6
-"""Largest bounding-box half-width, in stance length scales: beyond it the normalised SOCP
-loses its precision."""
 
 INITIAL_DIRECTIONS: tuple[float, ...] = (math.pi / 2, math.pi / 2 + 2 * math.pi / 3,
                                          math.pi / 2 + 4 * math.pi / 3)
@@ -51,8 +47,10 @@ class RegionStatus(enum.Enum):
     DEGENERATE = "degenerate"
     """Empty interior: a segment (e.g. two contacts on flat ground) or a point (one contact)."""
     UNBOUNDED = "unbounded"
-    """Extends beyond the bounding box (e.g. two opposing frictional walls); what is computed
-    is its intersection with the box."""
+    """Unbounded, as certified by the solver (e.g. two opposing frictional walls): (7) without
+    the bounding box is dual infeasible in some direction. What is computed is the region's
+    intersection with the box. A bounded region larger than the box is not this: the box
+    grows until it holds it (:mod:`equilibrium.bounding_box`)."""
 
 
 class Shape(enum.Enum):
@@ -63,11 +61,6 @@ class Shape(enum.Enum):
     POINT = "point"
     SEGMENT = "segment"
     POLYGON = "polygon"
-
-
-def default_box_half_width(stance: Stance) -> float:
-    """Default bounding-box half-width (m): DEFAULT_BOX_FACTOR length scales, at least 1 m."""
-    return max(DEFAULT_BOX_FACTOR * stance.length_scale, 1.0)
 
 
 def check_eps(eps: float, name: str = "eps", *, allow_zero: bool = False) -> float:
@@ -103,8 +96,13 @@ class RegionApproximation:
     Args:
         stance: the contacts.
         friction: friction model (default: the exact cone of eq. 3).
-        box_half_width: half-width (m) of the bounding box centred on the contacts' centroid;
-            default :func:`default_box_half_width`.
+        box_half_width: initial half-width (m) of the bounding box centred on the contacts'
+            centroid, default :func:`default_box_half_width`: it grows while a bounded region
+            reaches it, and clips a region certified unbounded.
+
+    Counters: ``socps`` counts the problems (7) asked for, one per direction (what Theorems 1
+    and 2 count); ``box_socps`` the SOCPs the bounding box cost on top (certificates of (7)
+    without the box when a point reached it, re-solves in a grown box).
     """
 
     def __init__(self, stance: Stance, friction: FrictionModel | None = None,
@@ -120,9 +118,9 @@ class RegionApproximation:
                                    f"({MAX_BOX_FACTOR * stance.length_scale:g} m)")
         self.stance: Stance | None = stance
         self.friction = friction or FrictionCone()
-        self.box_half_width = float(box_half_width)
+        self._box_half_width = float(box_half_width)
         self.solver: SupportOracle = ExtremalPointSolver(stance, self.friction,
-                                                         self.box_half_width)
+                                                         self._box_half_width)
         self._setup(stance.length_scale)
 
     @classmethod
@@ -137,7 +135,7 @@ class RegionApproximation:
         self = cls.__new__(cls)
         self.stance = None
         self.friction = FrictionCone()
-        self.box_half_width = float(box_half_width)
+        self._box_half_width = float(box_half_width)
         self.solver = oracle
         self._setup(float(length_scale))
         return self
@@ -149,20 +147,27 @@ class RegionApproximation:
         self.shape = Shape.UNKNOWN
         self.pair: PolygonPair | None = None
         self.segment: np.ndarray | None = None  # 2×2 endpoints, or 1×2 for a point
-        self.touched_box = False
+        self.unbounded = False
         self.socps = 0
+        self.box_socps = 0
         self.initial_socps = 0
         self.eta0 = 0
         self.alpha0 = 0.0
 
     # ------------------------------------------------------------------ status
     @property
+    def box_half_width(self) -> float:
+        """The bounding box's current half-width (m): the initial one, grown while a bounded
+        region reached it."""
+        return float(getattr(self.solver, "box_half_width", self._box_half_width))
+
+    @property
     def status(self) -> RegionStatus:
         """The region's status (initialising if needed)."""
         self.initialize()
         if self.shape is Shape.EMPTY:
             return RegionStatus.EMPTY
-        if self.touched_box:
+        if self.unbounded:
             return RegionStatus.UNBOUNDED
         if self.shape in (Shape.POINT, Shape.SEGMENT):
             return RegionStatus.DEGENERATE
@@ -171,8 +176,9 @@ class RegionApproximation:
     def _solve(self, direction: tuple[float, float]) -> ExtremalPoint:
         result = self.solver.solve(direction)
         self.socps += 1
+        self.box_socps += result.extra_socps
         if result.status is SolveStatus.SOLVED and result.on_box:
-            self.touched_box = True
+            self.unbounded = True
         return result
 
     # ------------------------------------------------------------------ initialisation

@@ -50,8 +50,9 @@ def _payload(cache: TestSampleCache) -> tuple[dict[str, Any], dict[str, np.ndarr
         "format": FORMAT, "version": VERSION, "stance": cache.stance.fingerprint(),
         "eps": cache.eps, "box_half_width": approx.box_half_width,
         "friction": _friction_to_dict(approx.friction), "shape": approx.shape.value,
-        "touched_box": approx.touched_box, "eta0": approx.eta0, "alpha0": approx.alpha0,
-        "counters": {"socps": approx.socps, "initial_socps": approx.initial_socps,
+        "unbounded": approx.unbounded, "eta0": approx.eta0, "alpha0": approx.alpha0,
+        "counters": {"socps": approx.socps, "box_socps": approx.box_socps,
+                     "initial_socps": approx.initial_socps,
                      "queries": cache.queries, "hits": cache.hits, "updates": cache.updates,
                      "declared": cache.declared},
     }
@@ -154,10 +155,14 @@ def load_cache(path: Path, stance: Stance) -> TestSampleCache:
         raise CacheFileError(f"unexpected shape {shape.value!r}", path=where)
     approx.shape = shape
     try:
-        approx.touched_box = bool(meta.get("touched_box", False))
+        # "touched_box": the name of the flag before the box could grow (same meaning then).
+        approx.unbounded = bool(meta.get("unbounded", meta.get("touched_box", False)))
+        if approx.unbounded and hasattr(approx.solver, "unbounded"):
+            approx.solver.unbounded = True  # certified already: no new certificates
         approx.eta0 = int(meta.get("eta0", 0))
         approx.alpha0 = float(meta.get("alpha0", 0.0))
         approx.socps = int(counters["socps"])
+        approx.box_socps = int(counters.get("box_socps", 0))
         approx.initial_socps = int(counters["initial_socps"])
         cache.queries = int(counters["queries"])
         cache.hits = int(counters["hits"])

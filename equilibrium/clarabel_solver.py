@@ -3,8 +3,9 @@
 :class:`ExtremalPointSolver` solves (7), maximise aᵀz over the support region, for any
 direction a; :class:`FeasibilitySolver` solves (8), is there an equilibrium force
 distribution with the CM at y. Each builds Clarabel's problem once; between solves only the
-objective q (7) or two entries of the right-hand side b (8) change, through
-``DefaultSolver.update``.
+objective q (7), the four box entries of the right-hand side b (7, when the box grows) or two
+entries of b (8) change, through ``DefaultSolver.update``. How the box of (7) grows for
+bounded regions and when a region is certified unbounded: :mod:`equilibrium.bounding_box`.
 """
 
 from __future__ import annotations
@@ -13,12 +14,13 @@ import enum
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import clarabel
 import numpy as np
 import scipy.sparse as sp
 
+from .bounding_box import grown_half_width
 from .conic_form import ConicForm, build_conic_form
 from .exceptions import SolverError
 from .friction_models import FrictionModel
@@ -41,7 +43,8 @@ class SolveStatus(enum.Enum):
     INFEASIBLE = "infeasible"
     """(7): no equilibrium anywhere; (8): none with the CM at this position."""
     UNBOUNDED = "unbounded"
-    """(7) without a bounding box: the region is unbounded in this direction."""
+    """(7) without a bounding box: the region is unbounded in this direction (Clarabel's
+    certificate of dual infeasibility)."""
 
 
 _SOLVED = {clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved}
@@ -70,9 +73,13 @@ class ExtremalPoint:
         status: solved, infeasible (empty region) or unbounded.
         point: the extremal CM position v (m), world frame (``None`` unless solved).
         value: aᵀv (m × |a|).
-        on_box: v lies on the bounding box, so the true region extends beyond it.
+        on_box: v lies on the bounding box, so the true region extends beyond it (with a
+            growing box, :class:`ExtremalPointSolver`: only once the region is certified
+            unbounded).
         forces: contact forces at v (n×3, N).
         iterations: Clarabel's interior-point iterations.
+        extra_socps: SOCPs solved beyond the one asked for: the certificate of (7) without
+            the box, and re-solves in a grown box.
     """
 
     status: SolveStatus
@@ -81,6 +88,7 @@ class ExtremalPoint:
     on_box: bool
     forces: np.ndarray | None
     iterations: int
+    extra_socps: int = 0
 
 
 def _accept_inexact(form: ConicForm, solution, status_name: str) -> bool:
@@ -112,26 +120,107 @@ class ExtremalPointSolver:
     Args:
         stance: the contacts.
         friction: friction model (default: exact cone).
-        box_half_width: half-width (m) of a square bounding box, centred on the contacts'
-            centroid, inside which the region is computed; ``inf`` for none.
+        box_half_width: initial half-width (m) of a square bounding box, centred on the
+            contacts' centroid, inside which the region is computed; ``inf`` for none.
+        grow_box: when an extremal point lies on the box, solve (7) without the box in that
+            direction: if Clarabel certifies it unbounded (dual infeasibility), the region is
+            unbounded (``unbounded`` is set and the point on the box returned, ``on_box``);
+            otherwise the true extremal point is returned and the box grows until it holds it
+            strictly (:mod:`equilibrium.bounding_box`). ``False``: the box is fixed and every
+            point on it is returned as such (the behaviour before boxes could grow).
+
+    Attributes:
+        box_half_width: the box's current half-width (m).
+        unbounded: the solver has certified that the region is unbounded.
+        box_growths: how many times the box grew.
+        certificate_solves: SOCPs (7) solved without the box.
     """
 
     def __init__(self, stance: Stance, friction: FrictionModel | None = None,
-                 box_half_width: float = math.inf):
+                 box_half_width: float = math.inf, *, grow_box: bool = True):
         L = stance.length_scale
+        self.stance = stance
+        self.friction = friction
         self.form = build_conic_form(stance, friction, with_cm=True,
                                      box_half_width=box_half_width / L)
-        self.box_half_width = box_half_width
+        self.box_half_width = float(box_half_width)
+        self.grow_box = grow_box and math.isfinite(box_half_width)
+        self.unbounded = False
+        self.box_growths = 0
+        self.certificate_solves = 0
+        self._unboxed: ExtremalPointSolver | None = None
         n_var = self.form.n_variables
         self._q = np.zeros(n_var)
+        self._box_rows = np.array(self.form.box_rows, dtype=np.int64)
+        self._b = self.form.b.copy()
         self._solver = clarabel.DefaultSolver(
             sp.csc_matrix((n_var, n_var)), self._q, sp.csc_matrix(self.form.A), self.form.b,
             self.form.cones, solver_settings())
         self.solves = 0
         self.solve_time = 0.0
 
+    def set_box(self, half_width: float) -> None:
+        """Change the box's half-width (m): four entries of b, no rebuild."""
+        if not self.form.box_rows:
+            raise ValueError("this solver was built without a bounding box")
+        self.box_half_width = float(half_width)
+        values = np.full(4, self.box_half_width / self.form.length_scale)
+        self._b[self._box_rows] = values
+        self._solver.update(b=(self._box_rows, values))
+
     def solve(self, direction: np.ndarray | tuple[float, float]) -> ExtremalPoint:
         """Solve (7) in ``direction`` a (any non-zero 2-vector)."""
+        result = self._solve_in_box(direction)
+        if not (result.on_box and self.grow_box and not self.unbounded):
+            return result
+        return self._beyond_box(direction, result)
+
+    def _beyond_box(self, direction, boxed: ExtremalPoint) -> ExtremalPoint:
+        """An extremal point on the box: certify unboundedness, or grow the box."""
+        if self._unboxed is None:
+            self._unboxed = ExtremalPointSolver(self.stance, self.friction, math.inf)
+        self.certificate_solves += 1
+        try:
+            free = self._unboxed.solve(direction)
+        except SolverError as exn:  # no certificate either way: grow the box and see
+            log.warning("(7) without the box in direction %s: %s; growing the box instead",
+                        tuple(direction), exn.status)
+            return self._grow_until_inside(direction, boxed)
+        if free.status is SolveStatus.UNBOUNDED:
+            self.unbounded = True
+            return replace(boxed, extra_socps=1)
+        if free.status is not SolveStatus.SOLVED or free.point is None:
+            raise SolverError(f"(7) without the box is {free.status.value} in direction "
+                              f"{tuple(direction)}, with the box it was solved",
+                              status=free.status.value)
+        form = self.form
+        needed = float(np.max(np.abs(free.point - form.origin)))
+        grown = grown_half_width(self.box_half_width, needed, form.length_scale)
+        if grown > self.box_half_width:
+            self.box_growths += 1
+            self.set_box(grown)
+        return replace(free, on_box=False, extra_socps=1)
+
+    def _grow_until_inside(self, direction, boxed: ExtremalPoint) -> ExtremalPoint:
+        """Fallback without a certificate: grow the box and re-solve while the point stays
+        on it; a point still on the largest box marks the region unbounded."""
+        extra = 1
+        result = boxed
+        while result.on_box:
+            grown = grown_half_width(self.box_half_width, self.box_half_width,
+                                     self.form.length_scale)
+            if grown <= self.box_half_width:
+                log.warning("extremal point on the largest box (half-width %g m): taking the "
+                            "region as unbounded", self.box_half_width)
+                self.unbounded = True
+                break
+            self.box_growths += 1
+            self.set_box(grown)
+            result = self._solve_in_box(direction)
+            extra += 1
+        return replace(result, extra_socps=extra)
+
+    def _solve_in_box(self, direction: np.ndarray | tuple[float, float]) -> ExtremalPoint:
         form = self.form
         n = form.n_forces
         a0, a1 = float(direction[0]), float(direction[1])
@@ -151,14 +240,15 @@ class ExtremalPointSolver:
         if status in _UNBOUNDED:
             return ExtremalPoint(SolveStatus.UNBOUNDED, None, math.inf, False, None,
                                  solution.iterations)
-        if status not in _SOLVED and not _accept_inexact(form, solution, str(status)):
+        if status not in _SOLVED and not _accept_inexact(_with_b(form, self._b), solution,
+                                                         str(status)):
             raise SolverError(f"Clarabel could not solve (7) in direction {(a0, a1)}: "
                               f"{status}", status=str(status))
         x = np.asarray(solution.x)
         y_norm = x[n:n + 2]
         point = form.to_world(y_norm)
-        on_box = bool(math.isfinite(form.box_half_width) and np.max(np.abs(y_norm))
-                      >= form.box_half_width - BOX_TOUCH)
+        box = self.box_half_width / form.length_scale
+        on_box = bool(math.isfinite(box) and np.max(np.abs(y_norm)) >= box - BOX_TOUCH)
         forces = x[:n].reshape(-1, 3) * form.weight
         return ExtremalPoint(SolveStatus.SOLVED, point, a0 * point[0] + a1 * point[1], on_box,
                              forces, solution.iterations)

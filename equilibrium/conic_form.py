@@ -45,6 +45,8 @@ class ConicForm:
         length_scale: L (m).
         weight: m|g| (N).
         box_half_width: half-width of the bounding box on ỹ in normalised units (problem 7).
+        box_rows: indices of the four rows ±ỹ_k ≤ box_half_width (empty without a box): their
+            right-hand side is the box's half-width, updatable in the solver.
     """
 
     A: np.ndarray
@@ -57,6 +59,7 @@ class ConicForm:
     length_scale: float
     weight: float
     box_half_width: float
+    box_rows: tuple[int, ...] = ()
 
     @property
     def n_variables(self) -> int:
@@ -112,7 +115,8 @@ def build_conic_form(stance: Stance, friction: FrictionModel | None = None, *,
     lin_rows: list[np.ndarray] = []
     lin_rhs: list[float] = []
     soc_rows: list[np.ndarray] = []
-    if with_cm and math.isfinite(box_half_width):
+    boxed = with_cm and math.isfinite(box_half_width)
+    if boxed:
         for k in range(2):
             for sign in (1.0, -1.0):
                 row = np.zeros(n_var)
@@ -162,11 +166,13 @@ def build_conic_form(stance: Stance, friction: FrictionModel | None = None, *,
     if lin_rows:
         cones.append(clarabel.NonnegativeConeT(len(lin_rows)))
     cones.extend(clarabel.SecondOrderConeT(3) for _ in range(len(soc_rows) // 3))
+    # The box rows come first in the non-negative cone, after every zero-cone row.
+    box_rows = tuple(len(zero_rows) + k for k in range(4)) if boxed else ()
     A = np.vstack(zero_rows + lin_rows + soc_rows)
     b = np.array(zero_rhs + lin_rhs + [0.0] * len(soc_rows))
     return ConicForm(A=A, b=b, cones=cones, n_forces=3 * n, with_cm=with_cm,
                      torque_rows=torque_rows, origin=centroid[:2].copy(), length_scale=L,
-                     weight=weight, box_half_width=box_half_width)
+                     weight=weight, box_half_width=box_half_width, box_rows=box_rows)
 
 
 def as_csc(matrix: np.ndarray) -> sp.csc_matrix:

@@ -27,12 +27,13 @@ class ProjectResult:
     """What PROJECT returns.
 
     Attributes:
-        status: ok, empty, degenerate or unbounded (then the region is clipped to the box).
+        status: ok, empty, degenerate or unbounded (certified by the solver; the region is
+            then clipped to the box).
         inner: Y_inner's vertices, counter-clockwise (m); 2 or 1 points if degenerate.
         outer: Y_outer's vertices, counter-clockwise (m).
         area_inner: area(Y_inner) (m²).
         area_outer: area(Y_outer) (m²).
-        socps: number of SOCPs solved, initialisation included.
+        socps: number of SOCPs solved, initialisation and the box's certificates included.
         iterations: PROJECT iterations η (SOCPs after the initial polygon), as in Theorem 1.
         eta0: number of edges of the initial inner polygon (η0).
         alpha0: initial gap α0 (m²).
@@ -40,6 +41,10 @@ class ProjectResult:
         converged: the gap criterion was met (``False`` if ``max_socps`` stopped it).
         time: wall time (s).
         approximation: the refined approximation, reusable by a TEST-SAMPLE cache.
+        box_half_width: the bounding box's final half-width (m): grown past the initial one
+            when a bounded region reached it; the clipping box of an unbounded region.
+        box_socps: SOCPs of ``socps`` that the bounding box cost (certificates of (7)
+            without the box, re-solves in a grown box).
     """
 
     status: RegionStatus
@@ -55,6 +60,8 @@ class ProjectResult:
     converged: bool
     time: float
     approximation: RegionApproximation = field(repr=False)
+    box_half_width: float = float("inf")
+    box_socps: int = 0
 
     @property
     def gap(self) -> float:
@@ -72,6 +79,7 @@ class ProjectResult:
             "socps": self.socps,
             "iterations": self.iterations,
             "eps": self.eps,
+            "box_half_width": self.box_half_width,
         }
 
 
@@ -86,7 +94,9 @@ def project(stance: Stance, eps: float | None = None, *, friction: FrictionModel
             of the initial outer polygon. ``0`` with a polyhedral friction model computes the
             exact (linear) projection.
         friction: friction model (default: exact cone).
-        box_half_width: bounding box half-width (m), for unbounded regions.
+        box_half_width: initial bounding box half-width (m): grown while a bounded region
+            reaches it, the clipping box of an unbounded one (default
+            :func:`equilibrium.default_box_half_width`).
         max_socps: stop after this many refinement SOCPs (``converged`` is then ``False``).
         approximation: continue refining an existing approximation of this stance (e.g. a
             TEST-SAMPLE cache's) instead of starting afresh.
@@ -111,6 +121,7 @@ def project(stance: Stance, eps: float | None = None, *, friction: FrictionModel
         approx.socps - before
     return ProjectResult(
         status=approx.status, inner=inner, outer=outer, area_inner=area_inner,
-        area_outer=area_outer, socps=approx.socps, iterations=iterations, eta0=approx.eta0,
-        alpha0=approx.alpha0, eps=eps, converged=converged,
-        time=time.perf_counter() - start, approximation=approx)
+        area_outer=area_outer, socps=approx.socps + approx.box_socps, iterations=iterations,
+        eta0=approx.eta0, alpha0=approx.alpha0, eps=eps, converged=converged,
+        time=time.perf_counter() - start, approximation=approx,
+        box_half_width=approx.box_half_width, box_socps=approx.box_socps)

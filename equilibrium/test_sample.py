@@ -117,8 +117,9 @@ class TestSampleCache:
         eps: ε (m²): a query whose outer triangle has at most this area is declared feasible;
             default :func:`default_test_eps` (1e-8 m² for stances of a metre or more).
         friction: friction model (default: exact cone).
-        box_half_width: bounding box (m) for unbounded regions; queries outside it are
-            answered ``False``.
+        box_half_width: initial bounding box (m): it grows while a bounded region reaches it
+            (:mod:`equilibrium.bounding_box`); a region certified unbounded is clipped to it,
+            and queries outside it are then answered ``False``.
 
     Counters: ``queries``, ``hits`` (answered without an SOCP), ``updates`` (queries that
     needed SOCPs), ``declared`` (queries declared feasible by the ε rule), ``socps`` (all SOCPs,
@@ -151,8 +152,9 @@ class TestSampleCache:
     # ------------------------------------------------------------------ properties
     @property
     def socps(self) -> int:
-        """SOCPs solved by this cache so far (fallback SOCPs (8) included)."""
-        return self.approx.socps + self.fallbacks
+        """SOCPs solved by this cache so far (fallback SOCPs (8) and the bounding box's
+        certificates included)."""
+        return self.approx.socps + self.approx.box_socps + self.fallbacks
 
     @property
     def status(self) -> RegionStatus:

@@ -23,11 +23,15 @@ from equilibrium.socp_data import skew
 
 
 def _paper_socp(stance: Stance, with_y: bool, y_fixed=None, box=None):
+    """Clarabel data of eq. (6) (with y as variables) or (8) (y fixed), straight from A1, A2,
+    t, B, u. Every contact pushes (ν_iᵀx_i ≥ 0: implied by the cone when μ_i > 0, not when
+    μ_i = 0, where ‖B_i x_i‖ ≤ 0 only says B_i x_i = 0); a frictionless contact's cone, which
+    has no interior, is written as the equalities B_i x_i = 0 along B_i's range."""
     data = stance.socp_data()
     n3 = data.A1.shape[1]
     nv = n3 + (2 if with_y else 0)
-    rows_eq = np.hstack([data.A1, data.A2]) if with_y else data.A1
-    rhs_eq = data.t.copy() if with_y else data.t - data.A2 @ np.asarray(y_fixed, dtype=float)
+    rows_eq = [np.hstack([data.A1, data.A2]) if with_y else data.A1]
+    rhs_eq = [data.t.copy() if with_y else data.t - data.A2 @ np.asarray(y_fixed, dtype=float)]
     lin_rows, lin_rhs = [], []
     if with_y and box is not None:
         c = stance.centroid[:2]
@@ -38,23 +42,38 @@ def _paper_socp(stance: Stance, with_y: bool, y_fixed=None, box=None):
                 lin_rows.append(r)
                 lin_rhs.append(box + sgn * c[k])
     for i in range(stance.n_contacts):
+        block = slice(3 * i, 3 * i + 3)
+        nu = stance.contacts[i].nu
         fmax = data.max_normal_force[i]
         if np.isfinite(fmax):
             r = np.zeros(nv)
-            r[3 * i:3 * i + 3] = stance.contacts[i].nu
+            r[block] = nu
             lin_rows.append(r)
             lin_rhs.append(fmax)
+        r = np.zeros(nv)
+        r[block] = -nu  # pushes only
+        lin_rows.append(r)
+        lin_rhs.append(0.0)
     soc = []
     for i in range(stance.n_contacts):
+        block = slice(3 * i, 3 * i + 3)
+        Bi = data.B[block, block]
+        if not np.any(data.u[block]):
+            basis = np.linalg.svd(Bi)[0][:, :2]  # B_i's range: the tangent plane
+            for t in basis.T:
+                r = np.zeros(nv)
+                r[block] = t
+                rows_eq.append(r[None, :])
+                rhs_eq.append(np.zeros(1))
+            continue
         blk = np.zeros((4, nv))
-        blk[0, 3 * i:3 * i + 3] = -data.u[3 * i:3 * i + 3]
-        blk[1:, 3 * i:3 * i + 3] = -data.B[3 * i:3 * i + 3, 3 * i:3 * i + 3]
+        blk[0, block] = -data.u[block]
+        blk[1:, block] = -Bi
         soc.append(blk)
-    A = np.vstack([rows_eq, *lin_rows, *soc])
-    b = np.concatenate([rhs_eq, lin_rhs, np.zeros(4 * len(soc))])
-    cones = [clarabel.ZeroConeT(6)]
-    if lin_rows:
-        cones.append(clarabel.NonnegativeConeT(len(lin_rows)))
+    eq = np.vstack(rows_eq)
+    A = np.vstack([eq, *lin_rows, *soc])
+    b = np.concatenate([*rhs_eq, lin_rhs, np.zeros(4 * len(soc))])
+    cones = [clarabel.ZeroConeT(len(eq)), clarabel.NonnegativeConeT(len(lin_rows))]
     cones += [clarabel.SecondOrderConeT(4)] * len(soc)
     return A, b, cones, nv, n3
 
@@ -143,29 +162,63 @@ _FAILED = np.array([math.nan, math.nan])
 """What :meth:`PaperSupport.extremal` returns when the solver stops early in a direction."""
 
 
+def _in_weight_units(stance: Stance, A: np.ndarray, b: np.ndarray,
+                     n3: int) -> tuple[np.ndarray, np.ndarray]:
+    """Forces in units of the weight W (the cones are homogeneous; rows with a force are
+    divided by W): with forces in newtons, Clarabel's "Solved" can be millimetres off."""
+    weight = stance.weight
+    A = A.copy()
+    b = b.copy()
+    A[:, :n3] *= weight
+    rows = np.any(A[:, :n3] != 0.0, axis=1)
+    A[rows] /= weight
+    b[rows] /= weight
+    return A, b
+
+
+def _tight_settings() -> clarabel.DefaultSettings:
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.presolve_enable = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    return settings
+
+
+class PaperFeasibility:
+    """SOCP (8) in the second formulation, forces in units of the weight (well conditioned
+    when the forces are many times the weight), one fresh solver per query."""
+
+    def __init__(self, stance: Stance):
+        self.stance = stance
+
+    def feasible(self, y) -> bool:
+        """Whether the CM at ``y`` (m) admits static equilibrium."""
+        A, b, cones, nv, n3 = _paper_socp(self.stance, False, y_fixed=y)
+        A, b = _in_weight_units(self.stance, A, b, n3)
+        s = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), np.zeros(nv), sp.csc_matrix(A), b,
+                                   cones, _tight_settings())
+        sol = s.solve()
+        return sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+
+
+_DECISIVE = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.PrimalInfeasible,
+             clarabel.SolverStatus.AlmostPrimalInfeasible, clarabel.SolverStatus.DualInfeasible,
+             clarabel.SolverStatus.AlmostDualInfeasible)
+
+
 class PaperSupport:
     """Support function h(a) = max aᵀy over the region ∩ box, second formulation, with one
-    Clarabel solver reused for every direction (only q changes)."""
+    Clarabel solver reused for every direction (only q changes); ``box=None`` for no box
+    (then :meth:`extremal_status` tells unbounded directions)."""
 
-    def __init__(self, stance: Stance, box: float):
+    def __init__(self, stance: Stance, box: float | None):
         A, b, cones, nv, n3 = _paper_socp(stance, True, box=box)
-        # Forces in units of the weight W (the cones are homogeneous; rows with a force are
-        # divided by W): with forces in newtons, Clarabel's "Solved" can be millimetres off.
-        weight = stance.weight
-        A = A.copy()
-        b = b.copy()
-        A[:, :n3] *= weight
-        rows = np.any(A[:, :n3] != 0.0, axis=1)
-        A[rows] /= weight
-        b[rows] /= weight
+        A, b = _in_weight_units(stance, A, b, n3)
         self.nv, self.n3 = nv, n3
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.presolve_enable = False
-        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+        self._data = (sp.csc_matrix(A), b, cones)
         self._q = np.zeros(nv)
         self._solver = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), self._q,
-                                              sp.csc_matrix(A), b, cones, settings)
+                                              sp.csc_matrix(A), b, cones, _tight_settings())
 
     def extremal(self, direction) -> np.ndarray | None:
         """The extremal point in ``direction`` (None if the region is empty, NaNs if the solver
@@ -180,6 +233,31 @@ class PaperSupport:
                           clarabel.SolverStatus.AlmostPrimalInfeasible):
             return None
         return _FAILED
+
+    def extremal_status(self, direction) -> tuple[str, np.ndarray | None]:
+        """("solved", y), ("almost solved", y) (to Clarabel's reduced tolerances, after a
+        fresh re-solve), ("infeasible", None), ("unbounded", None) (Clarabel's certificate of
+        dual infeasibility: the region is unbounded in ``direction``) or (other status,
+        None)."""
+        self._q[:] = 0.0
+        self._q[self.n3:] = -np.asarray(direction, dtype=float)
+        self._solver.update(q=self._q)
+        sol = self._solver.solve()
+        if sol.status not in _DECISIVE:  # an updated solver can stall: once more, afresh
+            A, b, cones = self._data
+            sol = clarabel.DefaultSolver(sp.csc_matrix((self.nv, self.nv)), self._q.copy(), A,
+                                         b, cones, _tight_settings()).solve()
+        if sol.status == clarabel.SolverStatus.Solved:
+            return "solved", np.asarray(sol.x)[self.n3:].copy()
+        if sol.status == clarabel.SolverStatus.AlmostSolved:  # to reduced tolerances
+            return "almost solved", np.asarray(sol.x)[self.n3:].copy()
+        if sol.status in (clarabel.SolverStatus.PrimalInfeasible,
+                          clarabel.SolverStatus.AlmostPrimalInfeasible):
+            return "infeasible", None
+        if sol.status in (clarabel.SolverStatus.DualInfeasible,
+                          clarabel.SolverStatus.AlmostDualInfeasible):
+            return "unbounded", None
+        return str(sol.status), None
 
 
 def _hull_ccw(points: np.ndarray) -> np.ndarray:
@@ -271,5 +349,5 @@ def _outside_lower(gaps: list[float]) -> float:
     return max(-g for g in gaps)
 
 
-__all__ = ["PaperSupport", "independent_margin_bounds", "lp_extremal", "lp_feasible",
-           "paper_extremal", "paper_feasible", "skew"]
+__all__ = ["PaperFeasibility", "PaperSupport", "independent_margin_bounds", "lp_extremal",
+           "lp_feasible", "paper_extremal", "paper_feasible", "skew"]

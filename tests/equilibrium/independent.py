@@ -2,6 +2,7 @@
 shared with the benchmarks)."""
 
 from experiments.independent_formulation import (
+    PaperFeasibility,
     PaperSupport,
     independent_margin_bounds,
     lp_extremal,
@@ -11,5 +12,5 @@ from experiments.independent_formulation import (
     skew,
 )
 
-__all__ = ["PaperSupport", "independent_margin_bounds", "lp_extremal", "lp_feasible",
-           "paper_extremal", "paper_feasible", "skew"]
+__all__ = ["PaperFeasibility", "PaperSupport", "independent_margin_bounds", "lp_extremal",
+           "lp_feasible", "paper_extremal", "paper_feasible", "skew"]
