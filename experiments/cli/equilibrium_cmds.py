@@ -19,9 +19,32 @@ from .common import (
 )
 
 
+def box_help() -> str:
+    """Help of ``--box``: units, default, and what happens to bounded and unbounded regions."""
+    from equilibrium import BOX_GROWTH_FACTOR
+    from equilibrium.tolerances import DEFAULT_BOX_FACTOR
+
+    return (f"initial half-width (m) of the bounding box of the SOCPs (7), centred on the "
+            f"contacts (default {DEFAULT_BOX_FACTOR:g} × the contacts' spread, at least 1 m): "
+            f"it grows ×{BOX_GROWTH_FACTOR:g} while a bounded region reaches it; a region the "
+            "solver certifies unbounded is clipped to it (positions beyond count as outside)")
+
+
+def unbounded_warning(status, box_half_width: float, centre) -> str | None:
+    """The one ``warning:`` line for a region the solver certified unbounded, else None."""
+    from equilibrium import RegionStatus
+
+    if status is not RegionStatus.UNBOUNDED:
+        return None
+    return (f"warning: the support region is unbounded (certified by the solver); it is "
+            f"clipped to the box of half-width {box_half_width:g} m around "
+            f"({float(centre[0]):g}, {float(centre[1]):g}): CM positions beyond it count as "
+            "outside (--box B to widen)")
+
+
 def add_region(sub, epilog: str) -> None:
     """The ``region`` subcommand's parser."""
-    from equilibrium.tolerances import DEFAULT_BOX_FACTOR, DEFAULT_PROJECT_RELATIVE_EPS
+    from equilibrium.tolerances import DEFAULT_PROJECT_RELATIVE_EPS
 
     region = sub.add_parser("region", help="compute a stance's support region (PROJECT)",
                             description="Compute the support region of a stance with PROJECT "
@@ -34,8 +57,7 @@ def add_region(sub, epilog: str) -> None:
                         "(default: standard output)")
     region.add_argument("--plot", metavar="OUT.png", help="also draw the region as a PNG")
     region.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
-                        help="half-width (m) of the bounding box for unbounded regions "
-                        f"(default {DEFAULT_BOX_FACTOR:g} × the contacts' spread, at least 1 m)")
+                        help=box_help())
     region.add_argument("--linearized", type=int, default=None, metavar="K",
                         help="also compute the region with K-sided inscribed friction "
                         "pyramids (drawn in the plot, stored under 'linearized')")
@@ -64,7 +86,7 @@ def add_test(sub, epilog: str) -> None:
                       "the stance's size² below 1 m) or PROJECT's area gap (default "
                       f"{DEFAULT_PROJECT_RELATIVE_EPS:g} × the initial outer area)")
     test.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
-                      help="bounding box half-width (m) for unbounded regions")
+                      help=box_help())
     test.add_argument("--margin", type=_nonnegative_float("--margin"), default=0.0,
                       metavar="R", help="equilibrium margin in m (default 0): the disc of "
                       "radius R must be inside the region (with --method socp: its "
@@ -93,15 +115,16 @@ def add_margin(sub, epilog: str) -> None:
                         help=f"TEST-SAMPLE's ε in m² (default {DEFAULT_TEST_EPS:g}, scaled by "
                         "the stance's size² below 1 m)")
     margin.add_argument("--box", type=_positive_float("--box"), default=None, metavar="B",
-                        help="bounding box half-width (m) for unbounded regions")
+                        help=box_help())
 
 
 def cmd_region(args: argparse.Namespace) -> int:
     """``stanceplan region``."""
-    from equilibrium import Stance, linearized_region, project
+    from equilibrium import RegionStatus, Stance, default_box_half_width, linearized_region, project
 
     stance = Stance.load(args.stance)
     result = project(stance, args.eps, box_half_width=args.box)
+    initial_box = args.box if args.box is not None else default_box_half_width(stance)
     doc = result.to_json_dict()
     extra = []
     if args.linearized is not None:
@@ -115,6 +138,11 @@ def cmd_region(args: argparse.Namespace) -> int:
     summary = (f"region: {result.status.value}, {len(result.inner)} inner vertices, "
                f"area inner {result.area_inner:.6g} m², outer {result.area_outer:.6g} m², "
                f"{result.socps} SOCPs, {result.time:.3f} s")
+    if result.status is RegionStatus.UNBOUNDED:
+        summary += f", clipped to the box of half-width {result.box_half_width:g} m"
+    elif result.box_half_width > initial_box:
+        summary += (f", box grown from {initial_box:g} to {result.box_half_width:g} m "
+                    "(a bounded region reaching beyond it)")
     if args.json:
         _write(args.json, text + "\n")
         print(summary)
@@ -138,10 +166,13 @@ def cmd_test(args: argparse.Namespace) -> int:
     points = read_points(args.points)
     margin = args.margin
     start = time.perf_counter()
+    warning = None
     if args.method == "test-sample":
         tester = TestSampleCache(stance, args.eps, box_half_width=args.box)
         answers = np.array([tester.contains(p, margin) for p in points], dtype=bool)
         socps = tester.socps
+        warning = unbounded_warning(tester.status, tester.approx.box_half_width,
+                                    stance.centroid)
     elif args.method == "socp":
         per_query = SocpPerQuery(stance)
         answers = per_query.contains_many(points, margin)
@@ -150,6 +181,7 @@ def cmd_test(args: argparse.Namespace) -> int:
         result = project(stance, args.eps, box_half_width=args.box)
         answers = PolygonLookup.from_project(result, stance).contains_many(points, margin)
         socps = result.socps
+        warning = unbounded_warning(result.status, result.box_half_width, stance.centroid)
     elapsed = time.perf_counter() - start
     out = ["x,y,feasible"]
     out.extend(f"{x!r},{y!r},{int(f)}" for (x, y), f in zip(points.tolist(), answers,
@@ -159,6 +191,8 @@ def cmd_test(args: argparse.Namespace) -> int:
     print(f"queries={len(points)} socps={socps} feasible={int(answers.sum())} "
           f"time={elapsed:.4f}s method={args.method}"
           + (f" margin={margin:g}" if margin else ""), file=sys.stderr)
+    if warning:
+        print(warning, file=sys.stderr)
     return 0
 
 
@@ -180,4 +214,7 @@ def cmd_margin(args: argparse.Namespace) -> int:
     unconverged = sum(not b.converged for b in bounds)
     print(f"queries={len(points)} socps={cache.socps} unconverged={unconverged} "
           f"time={elapsed:.4f}s", file=sys.stderr)
+    warning = unbounded_warning(cache.status, cache.approx.box_half_width, stance.centroid)
+    if warning:
+        print(warning, file=sys.stderr)
     return 0

@@ -202,3 +202,66 @@ def test_every_subcommand_help_lists_the_exit_codes(capsys):
             main([command, "--help"])
         out = capsys.readouterr().out
         assert "exit status" in out and "141" in out and "3 internal" in out
+
+
+# ---------------------------------------------------------------------- huge and unbounded regions
+def test_region_test_and_margin_answer_far_beyond_the_old_box_of_a_huge_bounded_region(
+        tmp_path, capsys):
+    import json
+
+    from equilibrium import default_box_half_width
+    from experiments.bench_huge_regions import opposing_slopes
+    from experiments.independent_formulation import PaperFeasibility
+
+    case = opposing_slopes("huge", 60, 50)
+    path = tmp_path / "huge.json"
+    case.stance.save(path)
+    code, out, err = run(["region", path], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    old_box = default_box_half_width(case.stance)
+    assert doc["status"] == "ok" and doc["box_half_width"] > old_box
+    assert "region: ok" in err and "box grown from" in err
+    axis = np.array(case.axis)
+    pts = np.array([0.5, 0.9, 0.99, 1.01, 1.2])[:, None] * case.analytic_reach * axis
+    csv = write_points(tmp_path, pts)
+    truth = [PaperFeasibility(case.stance).feasible(p) for p in pts]
+    assert truth == [True, True, True, False, False]
+    for method in ("test-sample", "project", "socp"):
+        code, out, err = run(["test", path, csv, "--method", method], capsys)
+        assert code == 0, err
+        got = [ln.endswith(",1") for ln in out.strip().splitlines()[1:]]
+        assert got == truth, method
+        assert "warning" not in err
+    code, out, err = run(["margin", path, csv], capsys)
+    assert code == 0 and "warning" not in err
+    bounds = [[float(v) for v in ln.split(",")[2:]] for ln in out.strip().splitlines()[1:]]
+    assert [lo > 0 for lo, _hi in bounds] == truth
+    assert all(hi < 0 for (_lo, hi), t in zip(bounds, truth, strict=True) if not t)
+
+
+def test_an_unbounded_region_says_so_in_one_warning_line(tmp_path, capsys):
+    import json
+
+    from experiments.bench_huge_regions import frictionless_chimney
+
+    stance = frictionless_chimney().stance
+    path = tmp_path / "chimney.json"
+    stance.save(path)
+    code, out, err = run(["region", path, "--box", "3"], capsys)
+    assert code == 0
+    assert json.loads(out)["status"] == "unbounded" and json.loads(out)["box_half_width"] == 3
+    assert "clipped to the box of half-width 3 m" in err
+    csv = write_points(tmp_path, np.array([[-1.0, 0.0], [-20.0, 0.0]]))
+    for argv in (["test", path, csv], ["test", path, csv, "--method", "project"],
+                 ["margin", path, csv]):
+        code, out, err = run(argv, capsys)
+        assert code == 0
+        warnings = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
+        assert len(warnings) == 1 and "unbounded" in warnings[0] and "--box" in warnings[0]
+    code, out, err = run(["test", path, csv], capsys)
+    assert out.strip().splitlines()[1:] == ["-1.0,0.0,1", "-20.0,0.0,0"]  # clipped beyond
+    code, out, err = run(["test", path, csv, "--box", "30"], capsys)
+    assert out.strip().splitlines()[1:] == ["-1.0,0.0,1", "-20.0,0.0,1"]
+    code, out, err = run(["test", path, csv, "--method", "socp"], capsys)
+    assert "warning" not in err and out.strip().endswith("-20.0,0.0,1")  # no box in (8)
