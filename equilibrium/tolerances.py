@@ -29,7 +29,8 @@ interior (a segment or a point). Membership in such a region is decided with thi
 
 BOX_TOUCH: float = 1e-7
 """Relative distance (× length scale, m) within which an extremal point counts as lying on the
-bounding box, which marks the region as unbounded."""
+bounding box: (7) is then solved without the box, whose dual infeasibility certifies the region
+unbounded; otherwise the box grows (:mod:`equilibrium.bounding_box`)."""
 
 GRAVITY_ALIGNMENT: float = 1e-9
 """Largest horizontal fraction of the gravity vector (dimensionless) accepted: the support
@@ -45,8 +46,9 @@ DEFAULT_PROJECT_RELATIVE_EPS: float = 1e-4
 initial outer approximation."""
 
 DEFAULT_BOX_FACTOR: float = 10.0
-"""Default half-width of the bounding box, in multiples of the stance's length scale (and at
-least 1 m), centred on the contacts' centroid. Unbounded regions are computed inside it."""
+"""Default initial half-width of the bounding box, in multiples of the stance's length scale
+(and at least 1 m), centred on the contacts' centroid. It grows while a bounded region reaches
+it; regions certified unbounded are computed inside it."""
 
 EXACT_AREA_FLOOR: float = 1e-18
 """Relative area (× length scale², m²) under which an outer triangle counts as closed when a
