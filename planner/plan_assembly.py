@@ -45,7 +45,10 @@ def assemble_plan(robot: Robot, terrain: Terrain,
 
     for contacts, path in steps:
         out.append(PlanStep(stance_index(contacts), [robot.to_q(x) for x in path]))
-    out.append(PlanStep(stance_index(final[0]), [robot.to_q(final[1])]))
+    if not out or out[-1].stance != stance_index(final[0]):
+        out.append(PlanStep(stance_index(final[0]), [robot.to_q(final[1])]))
+    # else: the last step is a move within the final stance (the CM into the goal), ending at
+    # the final configuration.
     stats["stance_changes"] = max(0, len(out) - 1)
     srdf = robot.spec.srdf_path()
     return Plan(

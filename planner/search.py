@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from equilibrium import Stance, TestSampleCache, points_in_convex_polygon
+from equilibrium.polygons import clip_half_plane
 from robots import (
     CollisionChecker,
     Goal,
@@ -94,25 +95,53 @@ def typical_advance(robot: Robot) -> float:
     return ADVANCE_PER_REACH * float(np.median(list(robot.limb_reach.values())))
 
 
+STANCE_WEIGHT: float = 0.5
+"""Share (dimensionless) of :class:`GoalHeuristic`'s CM estimate taken from the stance's holds
+rather than from the configuration's CM (see there)."""
+
+
 @dataclass
 class GoalHeuristic:
     """h(node): distance still to cover, in stance changes.
 
-    For a CM goal: the distance (m) from the CM to the goal box divided by ``advance`` (m of
-    CM progress one stance change typically makes; by default :func:`typical_advance` of the
-    robot). For a hold goal: the distance from the limb's end-effector to the goal hold divided
-    by ``advance``, plus 1 while the limb is not on it. ``weight`` multiplies h in
-    f = g + weight·h (weight > 1: greedier).
+    For a CM goal: the distance (m) from an estimate of the CM to the goal box divided by
+    ``advance`` (m of CM progress one stance change typically makes; by default
+    :func:`typical_advance` of the robot). The estimate blends the configuration's CM with
+    the CM the stance itself suggests (``stance_weight`` of the latter): each limb that stood
+    in the start stance votes for its hold plus the offset from its start hold to the start CM
+    (:meth:`anchor`). A node's configuration keeps the CM where the last transition left it,
+    so without the stance's vote a foot step forward and a step sideways look alike until a
+    later transition moves the CM. For a hold goal: the distance from the limb's end-effector
+    to the goal hold divided by ``advance``, plus 1 while the limb is not on it. ``weight``
+    multiplies h in f = g + weight·h (weight > 1: greedier).
     """
 
     goal: Goal
     advance: float | None = None
     weight: float = 4.0
+    stance_weight: float = STANCE_WEIGHT
+    _offsets: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+    def anchor(self, robot: Robot, terrain: Terrain, contacts: Contacts, q: np.ndarray
+               ) -> None:
+        """Record the start: each standing limb's offset from its hold to the CM."""
+        com = robot.com(q)
+        self._offsets = {limb: com - terrain.hold(h).r for limb, h in contacts.items()}
+
+    def estimated_com(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray
+                      ) -> np.ndarray:
+        """The blended CM estimate (m) of the class docstring."""
+        com = robot.com(q)
+        votes = [terrain.hold(h).r + self._offsets[limb] for limb, h in contacts.items()
+                 if limb in self._offsets]
+        if not votes or self.stance_weight <= 0:
+            return com
+        return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
 
     def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
         advance = self.advance if self.advance is not None else typical_advance(robot)
         if self.goal.kind == "cm":
-            com = robot.com(q)
+            com = self.estimated_com(robot, terrain, contacts, q)
             lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
             gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
             return float(np.linalg.norm(gap)) / advance
@@ -164,6 +193,8 @@ class SearchStats:
     one_step_failures: int = 0
     restarts: int = 0
     swing_waypoint_paths: int = 0
+    goal_approaches: int = 0
+    """Plans ended by a move of the CM into the goal within the last stance."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -384,6 +415,39 @@ class StancePlanner:
                 return path
         return self._one_step(contacts, a, b, deadline)
 
+    # ------------------------------------------------------------------ the goal
+    def _approach_goal(self, node: _Node, deadline: float) -> _Node | None:
+        """A move within ``node``'s stance that puts the CM in a CM goal's box, when the
+        stance's region (its cache's inner polygon) reaches the box horizontally: the CM is
+        sent to the centroid of the region's part inside the box, and the node's
+        configuration is joined to it by a one-step path. A node keeps the CM near where its
+        transitions left it, so a stance from which the goal is in reach would otherwise need
+        a further stance change to move the CM there."""
+        goal = self.scenario.goal
+        if goal.kind != "cm":
+            return None
+        cache = self.guide_cache(node.contacts)
+        cache.approx.initialize()
+        region = cache.inner
+        lo, hi = np.asarray(goal.cm_min, dtype=float), np.asarray(goal.cm_max, dtype=float)
+        for axis in (0, 1):
+            n = np.zeros(2)
+            n[axis] = 1.0
+            region = clip_half_plane(region, n, float(lo[axis]))
+            region = clip_half_plane(region, -n, -float(hi[axis]))
+        if len(region) < 3:
+            return None
+        kin, check = self.kinematics(node.contacts), self.validity(node.contacts)
+        res = project(kin, node.x, com_target=region.mean(axis=0), posture=node.x,
+                      posture_gain=0.05, max_iterations=80)
+        if not (res.success and goal.reached_by_cm(kin.com(res.x)) and check(res.x)):
+            return None
+        path = self._one_step(node.contacts, node.x, res.x, deadline)
+        if path is None:
+            return None
+        self.stats.goal_approaches += 1
+        return _Node(dict(node.contacts), res.x, node.g, node, [(dict(node.contacts), path)])
+
     # ------------------------------------------------------------------ expansion
     def _goal_reached(self, node: _Node) -> bool:
         goal = self.scenario.goal
@@ -505,6 +569,9 @@ class StancePlanner:
             q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed,
                                                   margin=self.settings.margin)
         start = _Node(dict(self.scenario.start_stance), self.robot.to_x(q_start), 0, None, [])
+        anchor = getattr(self.heuristic, "anchor", None)
+        if anchor is not None:
+            anchor(self.robot, self.terrain, start.contacts, q_start)
         if not self.validity(start.contacts)(start.x):
             if self.backend.exact:
                 return self._result(None, started, "the start configuration is not valid")
@@ -536,6 +603,9 @@ class StancePlanner:
                 closed.add(key)
                 if self._goal_reached(node):
                     return self._result(node, started, "goal reached")
+                approach = self._approach_goal(node, deadline)
+                if approach is not None:
+                    return self._result(approach, started, "goal reached")
                 self.stats.nodes_expanded += 1
                 self.progress(f"expand #{self.stats.nodes_expanded}: {node.g} stance changes, "
                               f"h = {self._h(node):.1f}, frontier {len(frontier)}")

@@ -9,11 +9,14 @@ limb at the hold it lifts off or touches down on (:class:`ActiveFeatures`).
 How it is checked (the planner's implementation; ``stanceplan verify`` has its own):
 
 * every self pair, and every robot–terrain pair except those of the geometries near an active
-  limb's end, goes to coal (Pinocchio's ``computeCollisions``, stopping at the first);
+  limb's end, goes to coal (Pinocchio's broad phase, stopping at the first), on the convex
+  hulls of the meshes (:mod:`robots.simplified_geometry`: free with hulls implies free with
+  meshes);
 * the geometries of an active limb's end body (the body carrying its end frame and any body
   below it) are tested against the terrain boxes with points sampled on their surfaces every
   :data:`SAMPLE_SPACING` (mesh vertices and points on the triangles; parametric points on
-  spheres, cylinders, capsules and boxes), after a bounding-sphere cull: each sample inside a
+  spheres, cylinders, capsules and boxes) of the exact geometry, after a coal test of its hull
+  against the box and a bounding-sphere cull: each sample inside a
   box must be within the feature radius of the limb's feature (as it is at q, and as the hold
   places it) and no deeper than the tolerance.
 """
@@ -31,6 +34,7 @@ import pinocchio as pin
 from .contact_model import ContactGeometry
 from .physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from .robot import Robot
+from .simplified_geometry import SimplifiedGeometry, convex_hull_model
 from .terrain import Hold, Terrain
 
 SAMPLE_SPACING: float = 0.005
@@ -44,6 +48,16 @@ two sample spacings); a cell's bounding sphere culls its points against each box
 ActiveFeatures = Mapping[str, Sequence[Hold]]
 """Limb → the holds at which its contact feature may touch the terrain (a standing limb: its
 hold; a swinging limb: the hold it lifts off and/or the one it touches down on)."""
+
+
+def simplified_geometry(robot: Robot) -> SimplifiedGeometry:
+    """The robot's convex-hull collision model (:mod:`robots.simplified_geometry`), built once
+    per robot."""
+    cached = getattr(robot, "_simplified_geometry", None)
+    if cached is None:
+        cached = convex_hull_model(robot.model, robot.collision_model, robot.q_ref)
+        robot._simplified_geometry = cached  # type: ignore[attr-defined]
+    return cached
 
 
 def _subtree(robot: Robot, joint: int) -> set[int]:
@@ -238,12 +252,14 @@ class CollisionChecker:
         terrain: obstacles (boxes) and holds.
     """
 
-    def __init__(self, robot: Robot, terrain: Terrain):
+    def __init__(self, robot: Robot, terrain: Terrain, *, simplified: bool = True):
         self.robot = robot
         self.terrain = terrain
-        gm = robot.collision_model.clone()
+        exact = robot.collision_model
+        gm = simplified_geometry(robot).model.clone() if simplified else exact.clone()
+        self.simplified = simplified
         self.self_pairs = len(gm.collisionPairs)
-        robot_geoms = list(range(gm.ngeoms))
+        robot_geoms = list(range(exact.ngeoms))
         self.terrain_geoms: list[int] = []
         for box in terrain.boxes:
             placement = pin.SE3(box.rotation_matrix(), np.array(box.center))
@@ -273,10 +289,11 @@ class CollisionChecker:
             self.limb_bodies[limb] = [g for g in robot_geoms
                                       if gm.geometryObjects[g].parentJoint in subtree]
             for g in self.limb_bodies[limb]:
-                pts = surface_samples(gm.geometryObjects[g].geometry)
+                # The feature rule samples the exact geometry (its coal pre-test, the hull).
+                pts = surface_samples(exact.geometryObjects[g].geometry)
                 self._samples[g] = pts
                 self._sample_radius[g] = float(np.max(np.linalg.norm(pts, axis=1)))
-                geo = gm.geometryObjects[g].geometry
+                geo = exact.geometryObjects[g].geometry
                 if type(geo).__name__ == "Sphere":
                     self._sphere_radius[g] = float(geo.radius)
                 self._clusters[g] = _clusters(pts, max(

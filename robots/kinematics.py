@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import cho_factor, cho_solve
 
 from equilibrium import Stance
 
@@ -40,6 +41,15 @@ COM_TOLERANCE: float = 1e-3
 
 MAX_STEP: float = 0.3
 """Largest change of any coordinate in one Newton step (m or rad)."""
+
+STALL_WINDOW: int = 10
+"""Iterations over which each of :func:`project`'s tasks with a secondary (CM, posture)
+must make progress ..."""
+
+STALL_DECREASE: float = 0.5
+"""... by at least this fraction of its error (a CM task alone converges geometrically at
+``com_weight`` per iteration: 97 % in ten at 0.3), or the secondary tasks are given up and the
+contacts polished alone."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +110,8 @@ class StanceKinematics:
             rows.append(rows[-1] + g.residual_size)
         self._rows = rows
         self._data = robot.model.createData()
+        self._evaluated: bytes | None = None
+        self._com: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def codimension(self) -> int:
@@ -129,12 +141,33 @@ class StanceKinematics:
                 out[r0 + 3:r0 + 6] = pin.log3(R_t.T @ M.rotation)
         return out
 
+    def _evaluate(self, x: np.ndarray):
+        """One kinematics pass at x (joint Jacobians and frame placements), reused by every
+        query at the same x: OMPL asks F(x) then dF/dx at each Newton step of its
+        projection, and :func:`project` asks F, dF/dx, the CM and its Jacobian."""
+        key = x.tobytes()
+        if key != self._evaluated:
+            q = self.robot.to_q(x)
+            model, data = self.robot.model, self._data
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            self._evaluated = key
+            self._com = None
+        return self._data
+
+    def _to_planner(self, Jv: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Jv · dv/dx (:meth:`tangent_map`) without forming the product: the free flyer's
+        columns times Rᵀ and J_r(r), the joints' unchanged."""
+        J = Jv.copy()
+        R = self._data.oMi[1].rotation  # the free flyer's rotation, exp3(r)
+        J[:, 0:3] = Jv[:, 0:3] @ R.T
+        J[:, 3:6] = Jv[:, 3:6] @ pin.Jexp3(x[3:6])
+        return J
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         """F(x): contact errors (m; rad for a surface's rotation), stacked."""
-        q = self.robot.to_q(x)
-        model, data = self.robot.model, self._data
-        pin.framesForwardKinematics(model, data, q)
-        return self._residual_from_data(data)
+        x = np.asarray(x, dtype=float)
+        return self._residual_from_data(self._evaluate(x))
 
     def tangent_map(self, x: np.ndarray) -> np.ndarray:
         """dv/dx (nv × n): Pinocchio velocity per planner-coordinate rate."""
@@ -164,33 +197,37 @@ class StanceKinematics:
                 J[r0:r0 + 3] = Jf[:3]
                 E = R_t.T @ M.rotation
                 J[r0 + 3:r0 + 6] = pin.Jlog3(E) @ M.rotation.T @ Jf[3:]
-        return J @ self.tangent_map(x)
+        return self._to_planner(J, x)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """dF/dx (codimension × n), analytic."""
-        q = self.robot.to_q(x)
-        model, data = self.robot.model, self._data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        return self._jacobian_from_data(model, data, x)
+        x = np.asarray(x, dtype=float)
+        data = self._evaluate(x)
+        return self._jacobian_from_data(self.robot.model, data, x)
 
     def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """F(x) and dF/dx from one kinematics pass."""
-        q = self.robot.to_q(x)
-        model, data = self.robot.model, self._data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        return self._residual_from_data(data), self._jacobian_from_data(model, data, x)
+        x = np.asarray(x, dtype=float)
+        data = self._evaluate(x)
+        return self._residual_from_data(data), self._jacobian_from_data(self.robot.model,
+                                                                        data, x)
+
+    def com_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """CM (m) and d(CM)/dx (3 × n) from the pass at x (:meth:`_evaluate`)."""
+        x = np.asarray(x, dtype=float)
+        data = self._evaluate(x)
+        if self._com is None:
+            Jc = pin.jacobianCenterOfMass(self.robot.model, data, False)
+            self._com = (data.com[0].copy(), self._to_planner(Jc, x))
+        return self._com
 
     def com_jacobian(self, x: np.ndarray) -> np.ndarray:
         """d(CM)/dx (3 × n)."""
-        q = self.robot.to_q(x)
-        Jc = pin.jacobianCenterOfMass(self.robot.model, self._data, q)
-        return Jc @ self.tangent_map(x)
+        return self.com_and_jacobian(x)[1].copy()
 
     def com(self, x: np.ndarray) -> np.ndarray:
         """CM (m) at planner coordinates x."""
-        return pin.centerOfMass(self.robot.model, self._data, self.robot.to_q(x)).copy()
+        return self.com_and_jacobian(x)[0].copy()
 
 
 @dataclass
@@ -234,37 +271,66 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
     robot = kin.robot
     x = clamp_joints(robot, np.asarray(x0, dtype=float))
     err = math.inf
+    n = len(x)
+    secondary = com_target is not None or (posture is not None and posture_gain > 0)
+    com_errors: list[float] = []
+    errors: list[float] = []
+    lower, upper = robot.lower, robot.upper
     for it in range(max_iterations + 1):
         e, J = kin.residual_and_jacobian(x)
         err = float(np.max(np.abs(e))) if e.size else 0.0
-        com_done = com_target is None or np.linalg.norm(
-            kin.com(x)[:2] - com_target) < COM_TOLERANCE
+        errors.append(err)
+        com_done = True
+        if com_target is not None:
+            com, Jcom = kin.com_and_jacobian(x)
+            ec = com[:2] - com_target
+            com_errors.append(float(np.linalg.norm(ec)))
+            com_done = com_errors[-1] < COM_TOLERANCE
         if err <= tolerance and com_done:
             return ProjectionResult(True, x, it, err)
-        if it == max_iterations:
+        if it == max_iterations or (secondary and (
+                _stalled(errors) or (err <= tolerance and _stalled(com_errors)))):
             break
-        JJt = J @ J.T + DAMPING * np.eye(len(e))
-        step = -J.T @ np.linalg.solve(JJt, e)
-        if com_target is not None or (posture is not None and posture_gain > 0):
-            # Null-space projector of the contact task.
-            N = np.eye(len(x)) - J.T @ np.linalg.solve(JJt, J)
-            if com_target is not None:
-                Jc = kin.com_jacobian(x)[:2] @ N
-                ec = kin.com(x)[:2] - com_target
-                step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
-                                                     com_weight * ec))
-            if posture is not None and posture_gain > 0:
-                step += posture_gain * (N @ (posture - x))
+        # Joints at a limit that the step would push further out are frozen (their columns
+        # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
+        free = np.ones(n, dtype=bool)
+        for _ in range(3):
+            Jf = J * free
+            factor = cho_factor(Jf @ Jf.T + DAMPING * np.eye(len(e)))
+            step = -Jf.T @ cho_solve(factor, e)
+            if secondary:
+                # Null-space projector of the contact task, within the free coordinates.
+                N = np.diag(free.astype(float)) - Jf.T @ cho_solve(factor, Jf)
+                if com_target is not None:
+                    Jc = Jcom[:2] @ N
+                    step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
+                                                         com_weight * ec))
+                if posture is not None and posture_gain > 0:
+                    step += posture_gain * (N @ (posture - x))
+            j, dj = x[6:], step[6:]
+            blocked = free[6:] & (((j <= lower) & (dj < 0)) | ((j >= upper) & (dj > 0)))
+            if not blocked.any():
+                break
+            free[6:] &= ~blocked
         biggest = float(np.max(np.abs(step)))
         if biggest > MAX_STEP:
             step *= MAX_STEP / biggest
         x = clamp_joints(robot, x + step)
-    if com_target is not None or posture is not None:
+    if secondary:
         # The secondary tasks may keep the contacts from converging: polish closure alone.
         polished = project(kin, x, tolerance=tolerance, max_iterations=max_iterations)
-        polished.iterations += max_iterations
+        polished.iterations += it
         return polished
     return ProjectionResult(False, x, max_iterations, err)
+
+
+def _stalled(errors: list[float]) -> bool:
+    """Whether a task has stopped converging: its error fell by less than
+    :data:`STALL_DECREASE` over the last :data:`STALL_WINDOW` iterations (a CM target the
+    contacts keep out of reach, say; the contacts are then polished alone)."""
+    if len(errors) <= STALL_WINDOW:
+        return False
+    return errors[-1] > (1.0 - STALL_DECREASE) * errors[-1 - STALL_WINDOW]
 
 
 def limb_contacts(kin: StanceKinematics) -> dict[str, int]:

@@ -8,6 +8,7 @@ with q = (p, quat(exp(r)), joints); :meth:`Robot.to_q` and :meth:`Robot.to_x` co
 from __future__ import annotations
 
 import logging
+import math
 from functools import cached_property
 from pathlib import Path
 
@@ -198,7 +199,12 @@ class Robot:
         """Planner coordinates x = (p, r, joints) → Pinocchio configuration q."""
         q = np.empty(self.model.nq)
         q[:3] = x[:3]
-        q[3:7] = pin.Quaternion(pin.exp3(np.asarray(x[3:6]))).coeffs()
+        # The unit quaternion of the rotation vector r: (sin(θ/2) r/θ, cos(θ/2)), θ = |r|.
+        rx, ry, rz = float(x[3]), float(x[4]), float(x[5])
+        theta2 = rx * rx + ry * ry + rz * rz
+        theta = math.sqrt(theta2)
+        s = math.sin(0.5 * theta) / theta if theta > 1e-6 else 0.5 - theta2 / 48.0
+        q[3], q[4], q[5], q[6] = s * rx, s * ry, s * rz, math.cos(0.5 * theta)
         q[7:] = x[6:]
         return q
 

@@ -1,0 +1,78 @@
+"""The planner's convex-hull collision geometry is conservative: free with hulls ⇒ free with
+the exact meshes, pair by pair, on random configurations of every catalogued robot."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import robots
+from robots.collision import CollisionChecker, simplified_geometry
+from robots.simplified_geometry import EXACT_SUFFIX
+from robots.terrain import flat_ground
+
+MESH_ROBOTS = ("solo12", "hyq", "talos", "go2")
+
+
+def _colliding(model: pin.Model, gm: pin.GeometryModel, q: np.ndarray) -> set[tuple[str, str]]:
+    gd = pin.GeometryData(gm)
+    pin.computeCollisions(model, model.createData(), gm, gd, q, False)
+    out = set()
+    for k, res in enumerate(gd.collisionResults):
+        if res.isCollision():
+            p = gm.collisionPairs[k]
+            names = sorted(gm.geometryObjects[i].name.removesuffix(EXACT_SUFFIX)
+                           for i in (p.first, p.second))
+            out.add((names[0], names[1]))
+    return out
+
+
+@pytest.mark.parametrize("name", MESH_ROBOTS)
+def test_hulls_replace_meshes_and_keep_every_pair(name):
+    robot = robots.load(name)
+    simple = simplified_geometry(robot)
+    assert simple.hulls > 0
+    exact_pairs = {tuple(sorted((robot.collision_model.geometryObjects[p.first].name,
+                                 robot.collision_model.geometryObjects[p.second].name)))
+                   for p in robot.collision_model.collisionPairs}
+    gm = simple.model
+    simple_pairs = {tuple(sorted(gm.geometryObjects[i].name.removesuffix(EXACT_SUFFIX)
+                                 for i in (p.first, p.second))) for p in gm.collisionPairs}
+    assert simple_pairs == exact_pairs
+    # Nothing touches at the reference posture, as with the exact geometry.
+    assert not _colliding(robot.model, gm, robot.q_ref)
+
+
+@pytest.mark.parametrize("name", MESH_ROBOTS)
+def test_free_with_hulls_implies_free_with_meshes(name):
+    robot = robots.load(name)
+    gm = simplified_geometry(robot).model
+    rng = np.random.default_rng(7)
+    exact_hits = 0
+    for _ in range(60):
+        q = robot.q_ref.copy()
+        q[7:] = rng.uniform(robot.lower, robot.upper)
+        exact = _colliding(robot.model, robot.collision_model, q)
+        exact_hits += len(exact)
+        assert exact <= _colliding(robot.model, gm, q)
+    assert exact_hits > 0  # the random postures do collide: the test can fail
+
+
+@pytest.mark.parametrize("name", ("solo12", "talos"))
+def test_checker_with_hulls_never_accepts_what_the_exact_checker_rejects(name):
+    robot = robots.load(name)
+    terrain = flat_ground(0, spacing=0.1)
+    hulls, exact = CollisionChecker(robot, terrain), CollisionChecker(robot, terrain,
+                                                                      simplified=False)
+    rng = np.random.default_rng(3)
+    rejected = 0
+    for _ in range(80):
+        q = robot.q_ref.copy()
+        q[2] += rng.uniform(-0.3, 0.1)  # into and above the ground
+        q[7:] = robot.q_ref[7:] + rng.normal(0.0, 0.4, robot.n_joints)
+        q[7:] = np.clip(q[7:], robot.lower, robot.upper)
+        if exact.in_collision(q):
+            rejected += 1
+            assert hulls.in_collision(q)
+    assert rejected > 0
