@@ -16,6 +16,7 @@ One model for both kinds (:mod:`robots.physical_rules`, rule 1):
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -119,7 +120,7 @@ class ContactGeometry:
         """Whether the contact lies inside the hold's patch (always, without a patch)."""
         if hold.patch is None:
             return True
-        return bool(np.all(hold.patch_contains(self.world_points(hold))))
+        return _fits(self, hold)
 
     def contacts(self, hold: Hold) -> list[Contact]:
         """The frictional point contacts of eq. (6) this contact makes on the hold. A surface's
@@ -146,3 +147,10 @@ def rectangle(frame: str, x: tuple[float, float], y: tuple[float, float],
     """A rectangular sole: x ∈ [x0, x1], y ∈ [y0, y1] in the plane z of the frame (m)."""
     (x0, x1), (y0, y1) = x, y
     return ContactGeometry(frame, ((x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)))
+
+
+@functools.lru_cache(maxsize=65536)
+def _fits(geometry: ContactGeometry, hold: Hold) -> bool:
+    """:meth:`ContactGeometry.fits` with a patch, remembered (both are immutable): the search
+    asks it of every candidate hold at every expansion."""
+    return bool(np.all(hold.patch_contains(geometry.world_points(hold))))

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import cho_factor, cho_solve
 
 from equilibrium import Stance
 
@@ -296,17 +295,21 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
         free = np.ones(n, dtype=bool)
         for _ in range(3):
             Jf = J * free
-            factor = cho_factor(Jf @ Jf.T + DAMPING * np.eye(len(e)))
-            step = -Jf.T @ cho_solve(factor, e)
+            A = Jf @ Jf.T + DAMPING * np.eye(len(e))
             if secondary:
-                # Null-space projector of the contact task, within the free coordinates.
-                N = np.diag(free.astype(float)) - Jf.T @ cho_solve(factor, Jf)
+                # One solve for the step and the null-space projector of the contact task
+                # (within the free coordinates).
+                solved = np.linalg.solve(A, np.column_stack([e, Jf]))
+                step = -Jf.T @ solved[:, 0]
+                N = np.diag(free.astype(float)) - Jf.T @ solved[:, 1:]
                 if com_target is not None:
                     Jc = Jcom[:2] @ N
                     step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
                                                          com_weight * ec))
                 if posture is not None and posture_gain > 0:
                     step += posture_gain * (N @ (posture - x))
+            else:
+                step = -Jf.T @ np.linalg.solve(A, e)
             j, dj = x[6:], step[6:]
             blocked = free[6:] & (((j <= lower) & (dj < 0)) | ((j >= upper) & (dj > 0)))
             if not blocked.any():
