@@ -7,7 +7,8 @@ measures, in one run:
 
 1. Time per query of ``contains(y, margin=r)`` (r = 1 cm) against plain ``contains(y)``, side
    by side on fresh caches of the same stance (SOCPs included: "cold"), then again on the
-   same, now refined, caches ("warm": lookups only), with their ratio (target ≤ 2).
+   same, now refined, caches ("warm": lookups only), with their ratio (target ≤ 2). The two
+   caches take the same queries in the same order, alternating every 200 queries.
 2. Misclassifications of the margin answers against an independent check: a fine PROJECT
    region computed apart (its own solver; inner polygon eroded exactly: disc inside; outer
    polygon: disc not inside), and, for the "yes" answers nearest the boundary, SOCP (8) at
@@ -60,8 +61,10 @@ DIRECTIONS = 512
 """Support-function directions of the independent distance (quick: 96)."""
 BOUND_QUERIES = 300
 """Queries of ``margin(y, accuracy)`` per stance (quick: 30)."""
-REPEATS = 3
-"""Side-by-side timing repeats (fresh caches each); the median is reported (quick: 1)."""
+REPEATS = 7
+"""Side-by-side timing repeats (fresh caches each); the median is reported (quick: 1). The
+timing is a small part of the run: more repeats cost little and steady the medians on a
+shared machine."""
 FINE_EPS = 1e-8
 """Area gap (m²) of the independent fine PROJECT region (quick: 1e-6), × L² below 1 m."""
 
@@ -95,10 +98,23 @@ def independent_brackets(stance: Stance, points: np.ndarray, directions: int) ->
 
 
 # ---------------------------------------------------------------------- measurements
-def _time_loop(fn, pts: list[list[float]]) -> tuple[np.ndarray, float]:
-    start = time.perf_counter()
-    answers = [fn(p) for p in pts]
-    return np.array(answers, dtype=bool), time.perf_counter() - start
+def _side_by_side(plain_fn, margin_fn, pts: list[list[float]],
+                  chunk: int = 200) -> tuple[np.ndarray, float, float]:
+    """Both caches answer the same queries in the same order, alternating every ``chunk``
+    queries, so that a burst of load from other processes falls on both alike; returns the
+    margin answers and each one's total time (s)."""
+    answers: list[bool] = []
+    t_plain = t_margin = 0.0
+    for lo in range(0, len(pts), chunk):
+        part = pts[lo:lo + chunk]
+        start = time.perf_counter()
+        for p in part:
+            plain_fn(p)
+        middle = time.perf_counter()
+        answers.extend(margin_fn(p) for p in part)
+        t_plain += middle - start
+        t_margin += time.perf_counter() - middle
+    return np.array(answers, dtype=bool), t_plain, t_margin
 
 
 def bench_timing(stance: Stance, pts: np.ndarray, repeats: int) -> tuple[dict[str, Any],
@@ -109,10 +125,12 @@ def bench_timing(stance: Stance, pts: np.ndarray, repeats: int) -> tuple[dict[st
     cold_plain, cold_margin, warm_plain, warm_margin = [], [], [], []
     for _ in range(repeats):
         plain, margin = TestSampleCache(stance), TestSampleCache(stance)
-        _, t_plain = _time_loop(plain.contains, plist)
-        answers, t_margin = _time_loop(lambda p, c=margin: c.contains(p, margin=MARGIN), plist)
-        _, w_plain = _time_loop(plain.contains, plist)
-        _, w_margin = _time_loop(lambda p, c=margin: c.contains(p, margin=MARGIN), plist)
+
+        def with_margin(p, c=margin):
+            return c.contains(p, margin=MARGIN)
+
+        answers, t_plain, t_margin = _side_by_side(plain.contains, with_margin, plist)
+        _, w_plain, w_margin = _side_by_side(plain.contains, with_margin, plist)
         cold_plain.append(t_plain)
         cold_margin.append(t_margin)
         warm_plain.append(w_plain)
@@ -213,7 +231,8 @@ def report(out: Path, stances: dict[str, dict[str, Any]], args: dict[str, Any]) 
         "queries in a box around each region (the equilibrium benchmark's box).", "",
         "## Time per query: contains(y, margin=r) against contains(y), side by side", "",
         "Cold: fresh caches (SOCPs included); warm: the same queries again on the refined "
-        f"caches. Medians of {args['repeats']} runs. Target: ratio ≤ 2.", "",
+        "caches; the two caches alternate every 200 queries. Medians of "
+        f"{args['repeats']} runs. Target: ratio ≤ 2.", "",
         markdown_table(timing, ["stance", "queries", "plain_cold_us", "margin_cold_us",
                                 "ratio_cold", "plain_warm_us", "margin_warm_us",
                                 "ratio_warm", "plain_socps", "margin_socps"]),
