@@ -5,8 +5,9 @@ contains its mesh, so two hulls apart implies two meshes apart, and a hull clear
 implies the mesh clear of it: a configuration free with the hulls is free with the meshes. The
 converse fails where a hull fills a mesh's concavity, so a pair whose hulls touch in the
 robot's reference posture while its exact geometries do not (a thigh's hull reaching into the
-hip's recess, say) keeps its exact test: such a pair is checked on two exact copies of its
-geometries instead (:func:`convex_hull_model`). Geometric primitives (spheres, capsules, boxes,
+hip's recess, say), and a pair of kinematic neighbours (bodies one joint apart or siblings: a
+gripper's fingers, whose hulls overlap as they close), keeps its exact test: such a pair is
+checked on two exact copies of its geometries instead (:func:`convex_hull_model`). Geometric primitives (spheres, capsules, boxes,
 cylinders) are kept as they are.
 
 Hull-versus-hull and hull-versus-box tests are GJK on a few hundred points instead of a
@@ -40,7 +41,7 @@ class SimplifiedGeometry:
         model: the geometry model (hulls, and exact copies for the pairs that need them).
         hulls: how many meshes became hulls.
         exact_pairs: names of the self pairs checked on exact geometry (hulls touch at the
-            reference posture, meshes do not). Hulls replace meshes in place (same indices);
+            reference posture, or kinematic neighbours). Hulls replace meshes in place (same indices);
             the exact copies are appended after the robot's geometries.
     """
 
@@ -61,6 +62,16 @@ def _hull(geometry) -> coal.CollisionGeometry | None:
     return geometry.convex
 
 
+def _neighbours(model: pin.Model, gm: pin.GeometryModel, pair: pin.CollisionPair) -> bool:
+    """Whether a pair's bodies are kinematic neighbours (one joint apart, or siblings): a
+    hand's fingers and its palm, say, whose hulls reach into each other's recesses as the
+    joint between them moves."""
+    a = gm.geometryObjects[pair.first].parentJoint
+    b = gm.geometryObjects[pair.second].parentJoint
+    parents = model.parents
+    return a == b or parents[a] == b or parents[b] == a or parents[a] == parents[b]
+
+
 def convex_hull_model(model: pin.Model, exact: pin.GeometryModel, q_ref) -> SimplifiedGeometry:
     """``exact`` with every mesh replaced by its convex hull, same pairs (see the module
     docstring for the pairs whose hulls touch at ``q_ref``)."""
@@ -74,7 +85,8 @@ def convex_hull_model(model: pin.Model, exact: pin.GeometryModel, q_ref) -> Simp
     data = model.createData()
     hull_data = pin.GeometryData(gm)
     pin.computeCollisions(model, data, gm, hull_data, q_ref, False)
-    touching = [k for k, r in enumerate(hull_data.collisionResults) if r.isCollision()]
+    touching = [k for k, r in enumerate(hull_data.collisionResults)
+                if r.isCollision() or _neighbours(model, gm, gm.collisionPairs[k])]
     exact_pairs: list[tuple[str, str]] = []
     copies: dict[int, int] = {}
 

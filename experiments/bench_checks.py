@@ -1,0 +1,161 @@
+"""Benchmark of the planner's collision checks: convex hulls against exact meshes, side by side.
+
+``python -m experiments.bench_checks [--out DIR] [--quick] [--seed S] [--samples N]
+[--plans SCENARIO=DIR ...]`` replays, per shipped scenario, configurations of its start stance
+(the start configuration and ``N`` perturbations of it projected back onto the stance
+manifold) and, with
+``--plans``, every configuration of the plan files there (each with its own stance), through
+two :class:`robots.CollisionChecker` s — the planner's (``simplified``: convex hulls,
+:mod:`robots.simplified_geometry`) and one on the exact meshes — alternating per configuration
+so that both see the same machine load. It reports the median time per check of each, their
+ratio, and how their verdicts compare: ``unsafe`` counts configurations the hulls accept and
+the meshes reject (must be 0: hulls contain meshes), ``hull_only`` the configurations only the
+hulls reject (the price of the simplification).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.paper.table import markdown_table, write_csv
+from robots import (
+    CollisionChecker,
+    StanceKinematics,
+    find_start_configuration,
+    load_scenario,
+    project,
+)
+from robots.collision import stance_features
+from robots.scenario import available_scenarios
+
+QUICK_SCENARIOS = ("climber-wall", "talos-walk")
+
+
+def _start_stance_configurations(name: str, samples: int, seed: int):
+    """(scenario, [(q, active features)]) on the start stance: the start and projected
+    perturbations."""
+    sc = load_scenario(name)
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=seed)
+    kin = StanceKinematics(robot, sc.terrain, sc.start_stance)
+    rng = np.random.default_rng(seed)
+    x0 = robot.to_x(q0)
+    features = stance_features(sc.terrain, sc.start_stance)
+    out = [(q0, features)]
+    for _ in range(samples):
+        x = x0.copy()
+        x[:3] += rng.normal(0.0, 0.05, 3)
+        x[3:6] += rng.normal(0.0, 0.1, 3)
+        x[6:] = np.clip(x[6:] + rng.normal(0.0, 0.3, robot.n_joints), robot.lower,
+                        robot.upper)
+        res = project(kin, x)
+        if res.success:
+            out.append((robot.to_q(res.x), features))
+    return sc, out
+
+
+def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict]]:
+    """Every configuration of the plan files in ``folder``, with its active features: the
+    step's stance, and a limb free in it at the hold it stood on in the step before (lift-off)
+    and the one it stands on in the step after (touch-down), as the planner checked them."""
+    from planner.plan import Plan
+
+    items: list[tuple[np.ndarray, dict]] = []
+    for path in sorted(folder.glob("*.json")):
+        plan = Plan.load(path)
+        stances = [{c["limb"]: c["hold"] for c in plan.stances[step.stance]}
+                   for step in plan.steps]
+        for k, step in enumerate(plan.steps):
+            features = stance_features(terrain, stances[k])
+            for other in (stances[k - 1] if k else {}, stances[k + 1]
+                          if k + 1 < len(stances) else {}):
+                for limb, hold in other.items():
+                    if limb not in stances[k]:
+                        features.setdefault(limb, []).append(terrain.hold(hold))
+            items += [(np.asarray(q, dtype=float), features) for q in step.path]
+    return items
+
+
+def bench_configurations(label: str, sc, items) -> dict[str, Any]:
+    """One row: both checkers over ``items`` [(q, active features)], alternating."""
+    robot = sc.robot()
+    hulls = CollisionChecker(robot, sc.terrain)
+    exact = CollisionChecker(robot, sc.terrain, simplified=False)
+    features = [f for _, f in items]
+    for (q, _), f in zip(items, features, strict=True):  # warm-up (allocations, caches)
+        hulls.in_collision(q, f)
+        exact.in_collision(q, f)
+    t_hull, t_exact = [], []
+    unsafe = hull_only = exact_rejects = 0
+    for (q, _), f in zip(items, features, strict=True):
+        t0 = time.perf_counter()
+        a = hulls.in_collision(q, f)
+        t1 = time.perf_counter()
+        b = exact.in_collision(q, f)
+        t2 = time.perf_counter()
+        t_hull.append(t1 - t0)
+        t_exact.append(t2 - t1)
+        exact_rejects += b
+        unsafe += b and not a
+        hull_only += a and not b
+    hull_us = statistics.median(t_hull) * 1e6
+    exact_us = statistics.median(t_exact) * 1e6
+    return {"scenario": label, "robot": robot.name, "checks": len(items),
+            "hull_us": hull_us, "exact_us": exact_us, "speedup": exact_us / hull_us,
+            "exact_rejects": exact_rejects, "hull_only": hull_only, "unsafe": unsafe}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; writes checks.csv, checks.json and checks.md."""
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench_checks")
+    parser.add_argument("--out", default="results/bench_checks")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--samples", type=int, default=None,
+                        help="perturbed start-stance configurations per scenario "
+                             "(default 300; 30 with --quick)")
+    parser.add_argument("--plans", action="append", default=[], metavar="SCENARIO=DIR",
+                        help="replay the plan files in DIR, made for SCENARIO (repeatable)")
+    args = parser.parse_args(argv)
+    samples = args.samples if args.samples is not None else (30 if args.quick else 300)
+    if samples < 0:
+        print("error: --samples must be ≥ 0", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(QUICK_SCENARIOS) if args.quick else available_scenarios()
+    rows = []
+    for i, name in enumerate(names, 1):
+        print(f"[{i}/{len(names)}] {name}: start stance", file=sys.stderr, flush=True)
+        sc, items = _start_stance_configurations(name, samples, args.seed)
+        rows.append(bench_configurations(f"{name} (start stance)", sc, items))
+    for spec in args.plans:
+        name, _, folder = spec.partition("=")
+        if not folder or not Path(folder).is_dir():
+            print(f"error: --plans {spec!r}: expected SCENARIO=DIR with DIR a folder",
+                  file=sys.stderr)
+            return 2
+        sc = load_scenario(name)
+        items = _plan_configurations(Path(folder), sc.terrain)
+        print(f"{folder}: {len(items)} configurations of {name}", file=sys.stderr, flush=True)
+        rows.append(bench_configurations(f"{name} (plans)", sc, items))
+    write_csv(out / "checks.csv", rows)
+    (out / "checks.json").write_text(json.dumps(rows, indent=1))
+    cols = ["scenario", "robot", "checks", "hull_us", "exact_us", "speedup", "exact_rejects",
+            "hull_only", "unsafe"]
+    text = markdown_table(rows, cols)
+    (out / "checks.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
