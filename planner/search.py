@@ -438,8 +438,7 @@ class StancePlanner:
         if len(region) < 3:
             return None
         kin, check = self.kinematics(node.contacts), self.validity(node.contacts)
-        res = project(kin, node.x, com_target=region.mean(axis=0), posture=node.x,
-                      posture_gain=0.05, max_iterations=80)
+        res = project(kin, node.x, com_target=region.mean(axis=0), max_iterations=80)
         if not (res.success and goal.reached_by_cm(kin.com(res.x)) and check(res.x)):
             return None
         path = self._one_step(node.contacts, node.x, res.x, deadline)
@@ -458,7 +457,8 @@ class StancePlanner:
     def _ordered_holds(self, q: np.ndarray, limb: str, contacts: Contacts) -> list[int]:
         """Candidate holds for ``limb``: within reach, best heuristic first."""
         used = set(contacts.values())
-        cands = candidate_holds(self.robot, self.terrain, q, limb, used)
+        cands = [h for h in candidate_holds(self.robot, self.terrain, q, limb, used)
+                 if self.scenario.allowed(limb, h)]
         here = self.robot.limb_positions(q)[limb]
         scored = []
         for h in cands:

@@ -42,12 +42,12 @@ MAX_STEP: float = 0.3
 """Largest change of any coordinate in one Newton step (m or rad)."""
 
 STALL_WINDOW: int = 10
-"""Iterations over which each of :func:`project`'s tasks with a secondary (CM, posture)
-must make progress ..."""
+"""Iterations over which :func:`project`'s CM task, and with secondary tasks its contacts'
+error, must make progress ..."""
 
 STALL_DECREASE: float = 0.5
-"""... by at least this fraction of its error (a CM task alone converges geometrically at
-``com_weight`` per iteration: 97 % in ten at 0.3), or the secondary tasks are given up and the
+"""... by at least this fraction of its error (it converges geometrically at ``com_weight``
+per iteration, 97 % in ten at 0.3, when nothing stops it), or the target is given up and the
 contacts polished alone."""
 
 
@@ -287,8 +287,7 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
             com_done = com_errors[-1] < COM_TOLERANCE
         if err <= tolerance and com_done:
             return ProjectionResult(True, x, it, err)
-        if it == max_iterations or (secondary and (
-                _stalled(errors) or (err <= tolerance and _stalled(com_errors)))):
+        if it == max_iterations or _stalled(com_errors) or (secondary and _stalled(errors)):
             break
         # Joints at a limit that the step would push further out are frozen (their columns
         # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
@@ -330,7 +329,8 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
 def _stalled(errors: list[float]) -> bool:
     """Whether a task has stopped converging: its error fell by less than
     :data:`STALL_DECREASE` over the last :data:`STALL_WINDOW` iterations (a CM target the
-    contacts keep out of reach, say; the contacts are then polished alone)."""
+    contacts or the joint limits keep out of reach, contacts that the secondary tasks keep
+    from their holds; the contacts are then polished alone)."""
     if len(errors) <= STALL_WINDOW:
         return False
     return errors[-1] > (1.0 - STALL_DECREASE) * errors[-1 - STALL_WINDOW]

@@ -23,6 +23,9 @@ Format (TOML shown; JSON has the same structure)::
     base_position = [0.3, 0.0, 0.6]    # initial guess of the base position (m)
     base_rotation = [0.0, 1.4, 0.0]    # initial guess, rotation vector (rad)
 
+    [limb_holds]                       # optional: the holds a limb may use (names with
+    left_hand = ["rail_*"]             #   shell-style wildcards, or indices); others: any
+
     [goal]                             # one of:
     limb = "fl"                        #   a limb on a hold ...
     hold = 40
@@ -33,6 +36,7 @@ Format (TOML shown; JSON has the same structure)::
 from __future__ import annotations
 
 import copy
+import fnmatch
 import json
 import math
 import tomllib
@@ -57,7 +61,7 @@ from .terrain import GENERATORS, Box, Hold, Terrain
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 """Folder of the shipped scenarios (``NAME.toml``)."""
 
-_TOP = {"name", "description", "robot", "terrain", "start", "goal"}
+_TOP = {"name", "description", "robot", "terrain", "start", "goal", "limb_holds"}
 _TERRAIN = {"generator", "seed", "options", "holds", "boxes"}
 _HOLD = {"position", "normal", "friction", "max_normal_force", "name", "yaw", "patch"}
 _BOX = {"center", "size", "rotation", "name"}
@@ -103,6 +107,8 @@ class Scenario:
     base_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     description: str = ""
     source: str | None = None
+    limb_holds: dict[str, frozenset[int]] = field(default_factory=dict)
+    """Limb → the holds it may use (``[limb_holds]``); a limb not listed may use any."""
     data: dict[str, Any] | None = field(default=None, repr=False)
     """The plain-data form it was built from (``scenario_from_dict(data)`` rebuilds it)."""
 
@@ -112,6 +118,11 @@ class Scenario:
             raise ScenarioError("built in code, not from a file: no plain-data form",
                                 path=self.source)
         return copy.deepcopy(self.data)
+
+    def allowed(self, limb: str, hold: int) -> bool:
+        """Whether ``limb`` may use ``hold`` (``[limb_holds]``)."""
+        holds = self.limb_holds.get(limb)
+        return holds is None or hold in holds
 
     def robot(self) -> Robot:
         """The scenario's robot (loaded once per process)."""
@@ -173,6 +184,29 @@ def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int
     return value
 
 
+def _limb_holds(raw: Any, robot: Robot, terrain: Terrain, path: str | None
+                ) -> dict[str, frozenset[int]]:
+    raw = _check_keys(raw, set(robot.limbs), "limb_holds", path)
+    out = {}
+    for limb, patterns in raw.items():
+        fld = f"limb_holds.{limb}"
+        if not isinstance(patterns, list) or not patterns:
+            raise _fail("must be a non-empty list of hold names (wildcards allowed) or indices",
+                        path, fld)
+        holds: set[int] = set()
+        for pattern in patterns:
+            if isinstance(pattern, str) and any(c in pattern for c in "*?["):
+                found = {i for i, h in enumerate(terrain.holds)
+                         if h.name and fnmatch.fnmatchcase(h.name, pattern)}
+                if not found:
+                    raise _fail(f"no hold name matches {pattern!r}", path, fld)
+                holds |= found
+            else:
+                holds.add(_hold_index(pattern, terrain, fld, path))
+        out[limb] = frozenset(holds)
+    return out
+
+
 def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     """Build and validate a scenario from its plain-data form."""
     path = source
@@ -208,7 +242,11 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
               for limb, v in stance_raw.items()}
     if len(set(stance.values())) != len(stance):
         raise _fail("two limbs on the same hold", path, "start.stance")
+    limb_holds = _limb_holds(data.get("limb_holds", {}), robot, terrain, path)
     for limb, h in stance.items():
+        if limb in limb_holds and h not in limb_holds[limb]:
+            raise _fail(f"{limb} stands on hold {terrain.holds[h].name or h!r}, which "
+                        f"limb_holds.{limb} does not allow", path, f"start.stance.{limb}")
         if not robot.contact_geometry[limb].fits(terrain.holds[h]):
             raise _fail(f"the {robot.contact_geometry[limb].kind} contact of {limb} does not fit "
                         f"in the patch of hold {terrain.holds[h].name or h!r}", path,
@@ -222,6 +260,9 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
                         "goal.limb")
         goal = Goal(limb=goal_raw["limb"],
                     hold=_hold_index(goal_raw["hold"], terrain, "goal.hold", path))
+        if goal.limb in limb_holds and goal.hold not in limb_holds[goal.limb]:
+            raise _fail(f"limb_holds.{goal.limb} does not allow the goal hold", path,
+                        "goal.hold")
     elif "cm_min" in goal_raw or "cm_max" in goal_raw:
         lo = _vector(goal_raw.get("cm_min", [-math.inf] * 3), "goal.cm_min", path, True)
         hi = _vector(goal_raw.get("cm_max", [math.inf] * 3), "goal.cm_max", path, True)
@@ -241,7 +282,7 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
         base_rotation=_vector(start.get("base_rotation", [0, 0, 0]), "start.base_rotation",
                               path),
         description=str(data.get("description", "")), source=source,
-        data=copy.deepcopy(data))
+        limb_holds=limb_holds, data=copy.deepcopy(data))
 
 
 def _terrain(raw: Any, path: str | None) -> Terrain:

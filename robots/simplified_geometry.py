@@ -7,8 +7,8 @@ converse fails where a hull fills a mesh's concavity, so a pair whose hulls touc
 robot's reference posture while its exact geometries do not (a thigh's hull reaching into the
 hip's recess, say), and a pair of kinematic neighbours (bodies one joint apart or siblings: a
 gripper's fingers, whose hulls overlap as they close), keeps its exact test: such a pair is
-checked on two exact copies of its geometries instead (:func:`convex_hull_model`). Geometric primitives (spheres, capsules, boxes,
-cylinders) are kept as they are.
+checked on two exact copies of its geometries instead (:func:`convex_hull_model`). Geometric
+primitives (spheres, capsules, boxes, cylinders) are kept as they are.
 
 Hull-versus-hull and hull-versus-box tests are GJK on a few hundred points instead of a
 bounding-volume hierarchy traversal of triangles: on TALOS all 887 self pairs cost ~33 µs
@@ -41,8 +41,8 @@ class SimplifiedGeometry:
         model: the geometry model (hulls, and exact copies for the pairs that need them).
         hulls: how many meshes became hulls.
         exact_pairs: names of the self pairs checked on exact geometry (hulls touch at the
-            reference posture, or kinematic neighbours). Hulls replace meshes in place (same indices);
-            the exact copies are appended after the robot's geometries.
+            reference posture, or kinematic neighbours). Hulls replace meshes in place (same
+            indices); the exact copies are appended after the robot's geometries.
     """
 
     model: pin.GeometryModel

@@ -184,6 +184,42 @@ def test_a_hold_goal_is_reached_by_putting_the_limb_on_the_hold(wall):
     assert verify_plan(result.plan).ok
 
 
+def test_limb_holds_keep_a_limb_to_its_holds():
+    sc = load_scenario("talos-stairs")
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    q0, _ = find_start_configuration(sc, seed=0)
+    from robots import candidate_holds
+
+    for limb in ("left_hand", "right_hand"):
+        holds = planner._ordered_holds(q0, limb, sc.start_stance)
+        assert holds and set(holds) <= sc.limb_holds[limb]
+        reach = candidate_holds(sc.robot(), sc.terrain, q0, limb, set(sc.start_stance.values()))
+        assert not set(reach) <= sc.limb_holds[limb]  # treads within reach, refused
+
+
+def test_a_plan_can_end_with_a_move_of_the_cm_into_the_goal(wall):
+    """When the start stance's region already reaches the goal box, the search moves the CM
+    into it without changing stance; the plan ends with that move and verifies."""
+    sc, q0 = wall
+    sc = load_scenario("climber-wall")
+    robot = sc.robot()
+    com = robot.com(q0)
+    # A goal box just ahead of the start CM, inside the start stance's region.
+    planner = StancePlanner(sc, PlannerSettings(time_limit=30, seed=1))
+    cache = planner.guide_cache(sc.start_stance)
+    cache.approx.initialize()
+    centre = cache.inner.mean(axis=0)
+    target = com[:2] + 0.5 * (centre - com[:2])
+    sc.goal = Goal(cm_min=(target[0] - 0.01, target[1] - 0.01, -np.inf),
+                   cm_max=(target[0] + 0.01, target[1] + 0.01, np.inf))
+    assert not sc.goal.reached_by_cm(com)
+    result = StancePlanner(sc, PlannerSettings(time_limit=30, seed=1)).solve(q0)
+    assert result.found, result.message
+    assert result.stats["search"]["goal_approaches"] == 1
+    assert result.plan.stance_changes == 0 and len(result.plan.steps) == 1
+    assert verify_plan(result.plan).count("stance sequence") == 0
+
+
 def test_the_search_restarts_when_every_transition_failed(wall, monkeypatch):
     """With every transition sample failing, the frontier empties and the search restarts from
     the start (fresh samples), until its time limit."""

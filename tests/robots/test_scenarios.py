@@ -102,6 +102,10 @@ cm_min = [0.5, -1.0, -1.0]
     (GOOD.replace('name = "t"', 'nme = "t"'), "nme"),
     (GOOD.replace("cm_min = [0.5, -1.0, -1.0]", 'limb = "fl"'), "goal"),
     (GOOD.replace("[goal]\ncm_min = [0.5, -1.0, -1.0]", ""), "goal"),
+    (GOOD.replace("[goal]", "[limb_holds]\nflx = [0]\n[goal]"), "limb_holds.flx"),
+    (GOOD.replace("[goal]", '[limb_holds]\nfl = ["zz*"]\n[goal]'), "limb_holds.fl"),
+    (GOOD.replace("[goal]", "[limb_holds]\nfl = []\n[goal]"), "limb_holds.fl"),
+    (GOOD.replace("[goal]", "[limb_holds]\nfl = [1, 2]\n[goal]"), "start.stance.fl"),
 ])
 def test_a_scenario_typo_names_the_field_and_the_file(tmp_path, text, field):
     path = write(tmp_path, text)
@@ -183,3 +187,12 @@ def test_talos_stairs_goal_is_beyond_the_top_nose_and_40_cm_up():
     assert sc.goal.cm_min[0] == pytest.approx(nose)
     assert sc.goal.cm_min[2] >= robot.com(q)[2] + 0.4
     assert {h.name for h in sc.terrain.holds} >= {"rail_0", "s3_2_4"}
+
+
+def test_limb_holds_restrict_the_holds_a_limb_may_use(tmp_path):
+    sc = load_scenario(write(tmp_path, GOOD.replace("[goal]", "[limb_holds]\nfl = [0, 2]\n[goal]")))
+    assert sc.limb_holds == {"fl": frozenset({0, 2})}
+    assert sc.allowed("fl", 2) and not sc.allowed("fl", 1) and sc.allowed("fr", 1)
+    stairs = load_scenario("talos-stairs")
+    rail = {i for i, h in enumerate(stairs.terrain.holds) if h.name.startswith("rail_")}
+    assert rail and stairs.limb_holds["left_hand"] == rail
