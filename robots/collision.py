@@ -404,8 +404,10 @@ class CollisionChecker:
             M = gd.oMg[g]
             cluster_centres, cluster_radii, members = self._clusters[g]
             world_centres = None
+            sphere = g in self._sphere_radius  # then "close" is exact: it reaches the box
             for b in (int(j) for j in np.flatnonzero(close[i])):
-                if not pin.computeCollision(gm, gd, self._pair_index[(g, self.terrain_geoms[b])]):
+                if not sphere and not pin.computeCollision(
+                        gm, gd, self._pair_index[(g, self.terrain_geoms[b])]):
                     continue  # coal: this geometry does not reach the box at all
                 verdict = self._sphere_on_face(limb, g, M, b, features[limb])
                 if verdict is not None:
