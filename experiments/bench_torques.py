@@ -2,7 +2,7 @@
 
 Run ``python -m experiments.bench_torques [--out results/bench_torques] [--quick] [--seed S]
 [--plan PLAN.json ...] [--time-limit S]``. On the scenario ``climber-wall-torques`` (the
-climber with 5 N·m motors on the 80° ledge wall of ``climber-wall``) it measures:
+climber with 6 N·m motors on the 80° ledge wall of ``climber-wall``) it measures:
 
 1. **Time per configuration**: the stance's SOCP updated and solved from Python
    (:meth:`robots.torques.TorqueEquilibrium.solve`: Jacobians, gravity, ``solver.update``,

@@ -239,8 +239,13 @@ def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t1, np.cross(n, t1)
 
 
-def _skew(d: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+def _skews(d: np.ndarray) -> np.ndarray:
+    """[d_k]× for each column d_k of a 3 × n array: n × 3 × 3."""
+    n = d.shape[1]
+    S = np.zeros((n, 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -d[2], d[1], -d[0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = d[2], -d[1], d[0]
+    return S
 
 
 def _settings() -> clarabel.DefaultSettings:
@@ -278,6 +283,8 @@ class TorqueEquilibrium:
     Attributes:
         limits: the limits used.
         points: number of frictional point contacts (point contacts and sole corners).
+        weight: m|g| (N), the unit of the SOCP's forces; length: the robot's longest limb
+            reach (m), the unit of its base moment rows.
         solver: the Clarabel solver (built at the first :meth:`solve`; the benchmark times
             its bare ``solve()``).
         solves, solve_time: number of :meth:`solve` calls and seconds spent in them.
@@ -313,6 +320,18 @@ class TorqueEquilibrium:
                                                   np.array(c.normal), float(c.friction),
                                                   c.max_normal_force))
         self.points = len(self._points)
+        # Points grouped by frame: (frame, their columns of M, local points (3 × n), world
+        # shifts (3 × n), and their constant skew matrices when d does not depend on q).
+        self._groups = []
+        for frame in dict.fromkeys(p.frame for p in self._points):
+            idx = [i for i, p in enumerate(self._points) if p.frame == frame]
+            cols: slice | np.ndarray = (
+                slice(3 * idx[0], 3 * idx[-1] + 3) if idx == list(range(idx[0], idx[-1] + 1))
+                else np.array([3 * i + a for i in idx for a in range(3)], dtype=int))
+            local = np.array([self._points[i].local for i in idx]).T
+            shift = np.array([self._points[i].shift for i in idx]).T
+            fixed = _skews(shift) if not np.any(local) else None
+            self._groups.append((frame, cols, local, shift, fixed))
         self._build()
         self.solver: clarabel.DefaultSolver | None = None
         self.solves = 0
@@ -398,8 +417,8 @@ class TorqueEquilibrium:
         indices: list[int] = []
         data: list[float] = []
         position: dict[tuple[int, int], int] = {}
-        for c, entries in enumerate(cols):
-            for r, v in sorted(entries):
+        for c, column in enumerate(cols):
+            for r, v in sorted(column):
                 position[(r, c)] = len(data)
                 indices.append(r)
                 data.append(v)
@@ -412,6 +431,7 @@ class TorqueEquilibrium:
         self._var_m = (np.array([m for _, _, m, _, _ in var], dtype=int),
                        np.array([mc for _, _, _, mc, _ in var], dtype=int))
         self._var_coef = np.array([coef for *_, coef in var])
+        self._var_unique = np.unique(self._var_pos)  # the entries of A.data that change
         self._b = np.array(b_const)
         self._b_rows = np.array([r for r, _, _ in b_var], dtype=int)
         self._b_g = np.array([g for _, g, _ in b_var], dtype=int)
@@ -429,12 +449,13 @@ class TorqueEquilibrium:
         """Jacobians and gravity at q into A's data and b (in place)."""
         model, data, M = self._model, self._data, self._M
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        for i, p in enumerate(self._points):
-            J = pin.getFrameJacobian(model, data, p.frame, pin.LOCAL_WORLD_ALIGNED)
-            # The contact point is d from the frame's origin (world, m): v = v_o + ω × d.
-            d = data.oMf[p.frame].rotation @ p.local + p.shift
-            M[:, 3 * i:3 * i + 3] = (J[:3] - _skew(d) @ J[3:]).T
+        for frame, cols, local, shift, fixed in self._groups:
+            J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)  # sets oMf
+            # Contact point p = frame origin + d (world, m): its velocity is v + ω × d, so its
+            # Jacobian is J_v − [d]× J_ω; d is constant (−radius·normal) for a foot sphere
+            # centred on the frame.
+            S = fixed if fixed is not None else _skews(data.oMf[frame].rotation @ local + shift)
+            M[:, cols] = (J[:3] - S @ J[3:]).reshape(-1, J.shape[1]).T
         self._g[:] = pin.computeGeneralizedGravity(model, data, q)
         self._A_data[self._var_pos] = self._var_coef * M[self._var_m]
         self._b[self._b_rows] = self._b_coef * self._g[self._b_g]
@@ -453,6 +474,12 @@ class TorqueEquilibrium:
         """Σ-ready transposed Jacobians at q: an nv × 3k matrix [J_1ᵀ ... J_kᵀ] (m, rad)."""
         self._fill(np.asarray(q, dtype=float))
         return self._M.copy()
+
+    def generalized_forces(self, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
+        """τ = g(q) − Σ J_i(q)ᵀ f_i (nv: the base's six rows, then the joints) for given contact
+        forces (k × 3, N, world): (S) of the module docstring."""
+        self._fill(np.asarray(q, dtype=float))
+        return self._g - self._M @ np.asarray(forces, dtype=float).reshape(-1)
 
     # ------------------------------------------------------------------ solving
     def _fresh(self) -> clarabel.DefaultSolver:
@@ -486,7 +513,8 @@ class TorqueEquilibrium:
         if self.solver is None:
             self.solver = self._fresh()
         else:
-            self.solver.update(A=self._A_data, b=self._b)
+            self.solver.update(A=(self._var_unique, self._A_data[self._var_unique]),
+                               b=(self._b_rows, self._b[self._b_rows]))
         solution = self.solver.solve()
         if not self._usable(solution):
             # An updated solver keeps the scaling of its first data (docs/NOTES.md): one fresh
@@ -510,10 +538,8 @@ class TorqueEquilibrium:
         if solution.status in _INFEASIBLE:
             return TorqueResult(TorqueStatus.NO_EQUILIBRIUM, math.inf,
                                 iterations=int(solution.iterations))
-        x = np.asarray(solution.x)
-        forces = x[:3 * self.points]
-        tau = self._g - self.weight * (self._M @ forces)
-        joints = tau[self._v]
+        forces = np.array(solution.x[:3 * self.points])
+        joints = self._g[self._v] - self.weight * (self._M[self._v] @ forces)
         ratios = np.abs(joints) / self._tau_max
         worst = int(np.argmax(ratios))
         ratio = float(ratios[worst])

@@ -13,6 +13,8 @@ file's reader:
   collisions with coal on the exact meshes);
 * :mod:`.equilibrium_check` — rule 3: our own SOCP (Clarabel) at the CM and, for a margin, at
   the vertices of a polygon about it;
+* :mod:`.torques` — rule 7, for plans made with torque limits: our own SOCP of contact forces
+  and joint torques (RNEA gravity, LOCAL frame Jacobians), the worst joint reported;
 * :mod:`.verifier` — rules 4–6 (joint limits, continuity, stance sequence) and the loop;
 * :mod:`.report` — :class:`VerifyReport`, a counter and worst value per kind of violation.
 """

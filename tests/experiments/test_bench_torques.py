@@ -6,6 +6,8 @@ import csv
 import json
 
 from experiments import bench_torques
+from robots import load_scenario
+from robots.torques import joint_torque_limits
 
 
 def test_quick_torque_benchmark_writes_its_tables(tmp_path, capsys):
@@ -19,7 +21,8 @@ def test_quick_torque_benchmark_writes_its_tables(tmp_path, capsys):
     (row,) = csv.DictReader((tmp_path / "rejections.csv").open())
     feasible, rejected = int(row["cm_feasible"]), int(row["rejected"])
     assert feasible > 0 and 0 <= rejected <= feasible and int(row["no_equilibrium"]) == 0
-    assert float(row["limit_Nm"]) == 5.0
+    robot = load_scenario(bench_torques.SCENARIO).robot()
+    assert float(row["limit_Nm"]) == max(joint_torque_limits(robot).values)
     assert "update + solve from Python against the bare solve()" in (
         tmp_path / "report.md").read_text()
     capsys.readouterr()

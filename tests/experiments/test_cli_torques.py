@@ -12,6 +12,7 @@ from planner.plan_assembly import assemble_plan
 from robots import find_start_configuration, load_scenario
 from robots.catalog import CATALOG
 from robots.scenario import SCENARIO_DIR
+from robots.torques import joint_torque_limits
 
 
 def run(argv, capsys):
@@ -121,7 +122,8 @@ def test_plan_with_torque_limits_says_what_the_torque_test_did(tmp_path, capsys)
     code, out, err = run(["plan", "climber-wall-torques", "--torque-limits", "--time-limit", "3",
                           "--seed", "1", "--quiet", "--out", out_plan], capsys)
     assert code in (0, 1), err
-    assert "torque limits 5–5 N·m" in err
+    limit = max(joint_torque_limits(load_scenario("climber-wall-torques").robot()).values)
+    assert f"torque limits {limit:g}–{limit:g} N·m" in err
     assert re.search(r"torque SOCPs \d+, rejected \d+", out)
 
 
