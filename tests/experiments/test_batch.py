@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from experiments.batch import BatchError, ResultsStore, StoreError, Task, load_batch, task_key
 from experiments.batch.report import summarise, write_report
 from experiments.batch.task import code_version
+from robots import available_scenarios
 
 from .batch_helpers import write_batch, write_scenarios
 
@@ -56,6 +57,21 @@ def test_shipped_planning_benchmark():
     assert set(cfg.equilibrium) == {"test-sample", "socp", "project", "polygon", "linear"}
     assert set(cfg.scenarios) == {"climber-wall", "hyq-slope", "talos-wall-lean"}
     assert cfg.seeds == tuple(range(1, 11)) and cfg.verify
+
+
+@pytest.mark.parametrize("path", sorted(SHIPPED.parent.glob("*.toml")), ids=lambda p: p.name)
+def test_every_shipped_batch_file_loads_with_shipped_scenarios(path):
+    cfg = load_batch(path)
+    assert cfg.tasks()
+    shipped = set(available_scenarios())
+    assert all(s in shipped or Path(s).exists() for s in cfg.scenarios)
+
+
+def test_the_suites_cover_every_shipped_scenario():
+    for name in ("suite.toml", "suite-3.toml"):
+        cfg = load_batch(SHIPPED.parent / name)
+        # every scenario but the torque-limited one (planned with torque limits in its batch)
+        assert set(cfg.scenarios) >= set(available_scenarios()) - {"climber-wall-torques"}
 
 
 def test_quick_keeps_every_backend_of_one_small_cell(tmp_path):
