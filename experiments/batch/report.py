@@ -87,6 +87,11 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
             "validity_time_fraction": (sum(r["validity_time_s"] or 0.0 for r in ran)
                                        / max(1e-12, sum(r["time_s"] or 0.0 for r in ran))
                                        if ran else None),
+            # Where the time goes: one-step planning (OMPL and its checks) against the rest
+            # (transition sampling, the search); validity checks run inside both.
+            "one_step_time_fraction": (sum(r.get("one_step_time_s") or 0.0 for r in ran)
+                                       / max(1e-12, sum(r["time_s"] or 0.0 for r in ran))
+                                       if ran else None),
             "validity_us_per_check": (1e6 * sum(r["validity_time_s"] or 0.0 for r in ran)
                                       / checks if checks else None),
             "equilibrium_us_per_query": (1e6 * sum(r["equilibrium_time_s"] or 0.0 for r in ran)
@@ -104,7 +109,7 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
 
 MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "tasks",
               "success_rate", "time_median_s", "time_p90_s", "validity_time_median_s",
-              "validity_us_per_check", "equilibrium_us_per_query", "socps_per_query",
+              "validity_time_fraction", "one_step_time_fraction", "validity_us_per_check", "equilibrium_us_per_query", "socps_per_query",
               "cache_hit_rate",
               "stance_changes_median", "errors", "timeouts", "verify_fail_fraction")
 
