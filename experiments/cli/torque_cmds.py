@@ -110,6 +110,7 @@ def plot_torques(steps: list[StepTorques], path: str | Path, title: str = "") ->
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 3.6))
     start = 0
+    labelled = False
     finite = [r for s in steps for r in s.ratios if math.isfinite(r)]
     top = max([1.05, *finite]) * 1.05
     for s in steps:
@@ -118,8 +119,11 @@ def plot_torques(steps: list[StepTorques], path: str | Path, title: str = "") ->
         if s.step % 2:
             ax.axvspan(start - 0.5, start + len(ratios) - 0.5, color="0.92", lw=0)
         ok = np.isfinite(ratios)
-        ax.plot(idx[ok], ratios[ok], ".-", ms=3, lw=1,
-                color="tab:blue" if np.all(ratios[ok] <= 1) else "tab:red")
+        ax.plot(idx[ok], ratios[ok], ".-", ms=3, lw=1, color="tab:blue")
+        over = ok & (ratios > 1.0)
+        ax.plot(idx[over], ratios[over], ".", ms=4, color="tab:red",
+                label="over the limits" if over.any() and not labelled else None)
+        labelled = labelled or bool(over.any())
         if np.any(~ok):
             ax.plot(idx[~ok], np.full(int(np.sum(~ok)), top), "kx", ms=5)
         start += len(ratios)
