@@ -109,8 +109,8 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
 
 MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "tasks",
               "success_rate", "time_median_s", "time_p90_s", "validity_time_median_s",
-              "validity_time_fraction", "one_step_time_fraction", "validity_us_per_check", "equilibrium_us_per_query", "socps_per_query",
-              "cache_hit_rate",
+              "validity_time_fraction", "one_step_time_fraction", "validity_us_per_check",
+              "equilibrium_us_per_query", "socps_per_query", "cache_hit_rate",
               "stance_changes_median", "errors", "timeouts", "verify_fail_fraction")
 
 

@@ -167,6 +167,15 @@ def _torque_checker(plan: Plan, vm: VerifyModel, holds: list[HoldGeometry],
         report.violation("model", 1.0, f"joint_torque_limits: {what}: torques not checked")
         report.skipped["torque"] = "the plan's joint_torque_limits do not match the URDF"
         return None
+    # The plan's limits may be lower than the motors' (a robot file's choice), never higher:
+    # the URDF's effort limit is what the motor gives.
+    effort = np.asarray(vm.model.effortLimit, dtype=float)[checker.rows]
+    above = [(j, t, e) for j, t, e in zip(checker.joints, checker.tau_max, effort, strict=True)
+             if e > 0 and t > e * (1.0 + TORQUE_RATIO_TOLERANCE)]
+    if above:
+        j, t, e = max(above, key=lambda a: a[1] / a[2])
+        report.violation("model", float(t / e), f"joint_torque_limits: {j} {t:g} N·m is above "
+                         f"the URDF's effort limit {e:g} N·m ({len(above)} joints above)")
     low, high = float(np.min(checker.tau_max)), float(np.max(checker.tau_max))
     report.notes.append(f"torque limits: {len(checker.joints)} joints, {low:g}–{high:g} N·m "
                         f"(the plan's joint_torque_limits), checked with a fresh SOCP")

@@ -141,3 +141,16 @@ def test_a_plan_whose_limits_miss_a_joint_is_a_model_violation(start):
     report = verify_plan(Plan.from_dict(data))
     assert report.count("model") == 1 and "fl_knee" in report.tallies["model"].worst_message
     assert any(line.startswith("torque: not checked") for line in report.lines())
+
+
+def test_limits_above_the_urdfs_motors_are_a_model_violation(start):
+    """A plan may record limits below the URDF's effort limits (a robot file's choice), never
+    above them: verify compares with the URDF, not with the plan's own data."""
+    sc, q = start
+    plan = standing_plan(sc, q)
+    data = plan.to_dict()
+    joint = sorted(plan.joint_torque_limits)[0]
+    data["joint_torque_limits"] = {**plan.joint_torque_limits, joint: 1000.0}  # URDF: 20 N·m
+    report = verify_plan(Plan.from_dict(data))
+    assert not report.ok and report.count("model") == 1
+    assert joint in report.tallies["model"].worst_message
