@@ -31,7 +31,7 @@ from robots import (
     StanceKinematics,
     find_start_configuration,
     load_scenario,
-    project,
+    project_to_manifold,
 )
 from robots.collision import stance_features
 from robots.scenario import available_scenarios
@@ -56,7 +56,7 @@ def _start_stance_configurations(name: str, samples: int, seed: int):
         x[3:6] += rng.normal(0.0, 0.1, 3)
         x[6:] = np.clip(x[6:] + rng.normal(0.0, 0.3, robot.n_joints), robot.lower,
                         robot.upper)
-        res = project(kin, x)
+        res = project_to_manifold(kin, x)
         if res.success:
             out.append((robot.to_q(res.x), features))
     return sc, out

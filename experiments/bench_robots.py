@@ -28,7 +28,7 @@ from robots import (
     flat_ground,
     load,
     load_scenario,
-    project,
+    project_to_manifold,
 )
 
 
@@ -47,7 +47,7 @@ def _stances(name: str):
     pos = robot.limb_positions(q)
     contacts = {limb: int(np.argmin(np.linalg.norm(H - pos[limb], axis=1))) for limb in pos}
     kin = StanceKinematics(robot, terrain, contacts)
-    q = robot.to_q(project(kin, robot.to_x(q)).x)
+    q = robot.to_q(project_to_manifold(kin, robot.to_x(q)).x)
     return robot, terrain, contacts, q
 
 
@@ -84,7 +84,7 @@ def bench_robot(name: str, samples: int, seed: int) -> dict[str, Any]:
             x0[6:] = np.clip(x0[6:] + rng.normal(0, 0.3, robot.n_joints), robot.lower,
                              robot.upper)
             t0 = time.perf_counter()
-            res = project(kin, x0)
+            res = project_to_manifold(kin, x0)
             times.append(time.perf_counter() - t0)
             ok += res.success
             its.append(res.iterations)
@@ -99,7 +99,7 @@ def bench_robot(name: str, samples: int, seed: int) -> dict[str, Any]:
             x0[:3] += rng.normal(0, 0.1, 3)
             x0[3:6] += rng.normal(0, 0.2, 3)
             x0[6:] = rng.uniform(robot.lower, robot.upper)
-            res = project(kin, x0)
+            res = project_to_manifold(kin, x0)
             if res.success:
                 total += 1
                 inside += cache.contains(kin.com(res.x)[:2])

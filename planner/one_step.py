@@ -68,13 +68,13 @@ def seed_ompl(seed: int) -> None:
 def _interpolate_on_manifold(kin: StanceKinematics, a: np.ndarray, b: np.ndarray,
                              resolution: float) -> list[np.ndarray] | None:
     """States from a to b at most ``resolution`` apart, each projected on the manifold."""
-    from robots import project
+    from robots import project_to_manifold
 
     n = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
     out = [a]
     for k in range(1, n + 1):
         x = a + (b - a) * (k / n)
-        res = project(kin, x, tolerance=CONSTRAINT_TOLERANCE)
+        res = project_to_manifold(kin, x, tolerance=CONSTRAINT_TOLERANCE)
         if not res.success or float(np.max(np.abs(res.x - out[-1]))) > 2 * resolution:
             return None
         out.append(res.x)
@@ -91,7 +91,7 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
             ) -> list[np.ndarray] | None:
     """The path with extra on-manifold states so that consecutive ones are at most
     ``resolution`` apart (:func:`planner.plan.configuration_distance`)."""
-    from robots import project
+    from robots import project_to_manifold
 
     out = [path[0]]
     stack = list(reversed(path[1:]))
@@ -106,7 +106,7 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
         depth += 1
         if depth > 30:
             return None
-        mid = project(kin, 0.5 * (a + b), tolerance=CONSTRAINT_TOLERANCE)
+        mid = project_to_manifold(kin, 0.5 * (a + b), tolerance=CONSTRAINT_TOLERANCE)
         if not mid.success:
             return None
         stack.append(mid.x)

@@ -36,7 +36,7 @@ from robots import (
     Terrain,
     candidate_holds,
     find_start_configuration,
-    project,
+    project_to_manifold,
     region_target,
     sample_on_manifold,
 )
@@ -326,7 +326,7 @@ class StancePlanner:
                 targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
             for target in targets:
                 self.stats.guided_samples += 1
-                res = project(kin, x_from, com_target=target, posture=x_from,
+                res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
                               posture_gain=0.05, max_iterations=80)
                 if res.success and check(res.x):
                     self.stats.guided_successes += 1
@@ -371,7 +371,7 @@ class StancePlanner:
                        h.friction, yaw=h.yaw, name="lifted")
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
         kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
-        res = project(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
+        res = project_to_manifold(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
         if not res.success or not self.validity(contacts)(res.x):
             return None
         return res.x
@@ -438,7 +438,7 @@ class StancePlanner:
         if len(region) < 3:
             return None
         kin, check = self.kinematics(node.contacts), self.validity(node.contacts)
-        res = project(kin, node.x, com_target=region.mean(axis=0), max_iterations=80)
+        res = project_to_manifold(kin, node.x, com_target=region.mean(axis=0), max_iterations=80)
         if not (res.success and goal.reached_by_cm(kin.com(res.x)) and check(res.x)):
             return None
         path = self._one_step(node.contacts, node.x, res.x, deadline)

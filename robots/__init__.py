@@ -5,10 +5,10 @@ free-climbing ``climber``), each limb a point or surface contact (:class:`Contac
 :mod:`robots.physical_rules` states the rules a plan obeys; :mod:`robots.terrain` makes holds
 and obstacles (climbing walls with ledges, slopes, chimneys, flat ground, stairs);
 :mod:`robots.scenario` reads planning problems; :class:`StanceKinematics` is the closure
-constraint of a stance with its Jacobian; :func:`project`, :func:`sample_on_manifold` and
-:func:`reachable_holds` are the planner's building blocks; :class:`CollisionChecker` checks
-self- and terrain collisions under the contact-feature rule. Depends on :mod:`equilibrium` (and
-Pinocchio).
+constraint of a stance with its Jacobian; :func:`project_to_manifold`,
+:func:`sample_on_manifold` and :func:`reachable_holds` are the planner's building blocks;
+:class:`CollisionChecker` checks self- and terrain collisions under the contact-feature rule.
+Depends on :mod:`equilibrium` (and Pinocchio).
 """
 
 import logging
@@ -33,7 +33,7 @@ from .kinematics import (
     ContactAssignment,
     ProjectionResult,
     StanceKinematics,
-    project,
+    project_to_manifold,
     sample_on_manifold,
     with_contact,
 )
@@ -93,7 +93,7 @@ __all__ = [
     "load",
     "load_robot_file",
     "load_scenario",
-    "project",
+    "project_to_manifold",
     "reachable_holds",
     "region_target",
     "rough_slope",

@@ -14,7 +14,7 @@ from equilibrium import TestSampleCache
 
 from .collision import CollisionChecker, stance_features
 from .exceptions import NoFeasibleConfiguration
-from .kinematics import PROJECTION_TOLERANCE, StanceKinematics, project
+from .kinematics import PROJECTION_TOLERANCE, StanceKinematics, project_to_manifold
 from .scenario import Scenario
 
 
@@ -118,8 +118,8 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
             x0[6:] += rng.normal(0, 0.3, robot.n_joints)
         target = None
         for gain in (0.1, 0.3):  # as projected; then with the CM pulled into the region
-            res = project(kin, x0, com_target=target, posture=posture, posture_gain=gain,
-                          max_iterations=300)
+            res = project_to_manifold(kin, x0, com_target=target, posture=posture,
+                                      posture_gain=gain, max_iterations=300)
             if not res.success:
                 break
             q = robot.to_q(res.x)

@@ -5,9 +5,9 @@ x = (p, r, joints) is F(x) = 0: per point contact, the limb's point minus its pl
 (3 rows); per surface contact, the end frame's position and rotation errors (6 rows;
 :mod:`robots.contact_model`). Its Jacobian is Pinocchio's frame Jacobian times dv/dx, where
 for the free flyer v_lin = Rᵀ ṗ and ω = J_r(r) ṙ (J_r: right Jacobian of SO(3)'s exponential).
-:func:`project` puts any x on the stance manifold {F = 0} by damped Newton steps, respecting
-joint limits, optionally pulling the CM's horizontal position towards a target (the planner
-uses it to sample transitions inside the support region).
+:func:`project_to_manifold` puts any x on the stance manifold {F = 0} by damped Newton steps,
+respecting joint limits, optionally pulling the CM's horizontal position towards a target (the
+planner uses it to sample transitions inside the support region).
 """
 
 from __future__ import annotations
@@ -30,20 +30,20 @@ PROJECTION_TOLERANCE: float = 1e-6
 """Largest contact error (m, any coordinate) for a configuration to be on a stance manifold."""
 
 PROJECTION_MAX_ITERATIONS: int = 60
-"""Damped-Newton iterations of :func:`project` before it gives up."""
+"""Damped-Newton iterations of :func:`project_to_manifold` before it gives up."""
 
 DAMPING: float = 1e-6
 """Levenberg–Marquardt damping λ² (m²) of the Newton steps."""
 
 COM_TOLERANCE: float = 1e-3
-"""Distance (m) at which the CM task of :func:`project` counts as reached."""
+"""Distance (m) at which the CM task of :func:`project_to_manifold` counts as reached."""
 
 MAX_STEP: float = 0.3
 """Largest change of any coordinate in one Newton step (m or rad)."""
 
 STALL_WINDOW: int = 10
-"""Iterations over which :func:`project`'s CM task, and with secondary tasks its contacts'
-error, must make progress ..."""
+"""Iterations over which :func:`project_to_manifold`'s CM task, and with secondary tasks its
+contacts' error, must make progress ..."""
 
 STALL_DECREASE: float = 0.5
 """... by at least this fraction of its error (it converges geometrically at ``com_weight``
@@ -143,7 +143,7 @@ class StanceKinematics:
     def _evaluate(self, x: np.ndarray):
         """One kinematics pass at x (joint Jacobians and frame placements), reused by every
         query at the same x: OMPL asks F(x) then dF/dx at each Newton step of its
-        projection, and :func:`project` asks F, dF/dx, the CM and its Jacobian."""
+        projection, and :func:`project_to_manifold` asks F, dF/dx, the CM and its Jacobian."""
         key = x.tobytes()
         if key != self._evaluated:
             q = self.robot.to_q(x)
@@ -231,7 +231,8 @@ class StanceKinematics:
 
 @dataclass
 class ProjectionResult:
-    """Outcome of :func:`project`: ``success``, the coordinates, iterations, final error (m)."""
+    """Outcome of :func:`project_to_manifold`: ``success``, the coordinates, iterations, final
+    error (m)."""
 
     success: bool
     x: np.ndarray
@@ -251,10 +252,11 @@ def clamp_joints(robot: Robot, x: np.ndarray) -> np.ndarray:
     return x
 
 
-def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | None = None,
-            com_weight: float = 0.3, posture: np.ndarray | None = None,
-            posture_gain: float = 0.0, tolerance: float = PROJECTION_TOLERANCE,
-            max_iterations: int = PROJECTION_MAX_ITERATIONS) -> ProjectionResult:
+def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
+                        com_target: np.ndarray | None = None, com_weight: float = 0.3,
+                        posture: np.ndarray | None = None, posture_gain: float = 0.0,
+                        tolerance: float = PROJECTION_TOLERANCE,
+                        max_iterations: int = PROJECTION_MAX_ITERATIONS) -> ProjectionResult:
     """Damped Newton projection of x0 onto the stance manifold, within joint limits.
 
     Args:
@@ -320,7 +322,7 @@ def project(kin: StanceKinematics, x0: np.ndarray, *, com_target: np.ndarray | N
         x = clamp_joints(robot, x + step)
     if secondary:
         # The secondary tasks may keep the contacts from converging: polish closure alone.
-        polished = project(kin, x, tolerance=tolerance, max_iterations=max_iterations)
+        polished = project_to_manifold(kin, x, tolerance=tolerance, max_iterations=max_iterations)
         polished.iterations += it
         return polished
     return ProjectionResult(False, x, max_iterations, err)
@@ -367,7 +369,7 @@ def sample_on_manifold(kin: StanceKinematics, rng: np.random.Generator, x_nomina
         x[:3] += rng.normal(0.0, base_spread, 3)
         x[3:6] += rng.normal(0.0, rotation_spread, 3)
         x[6:] = rng.uniform(robot.lower, robot.upper)
-        result = project(kin, x)
+        result = project_to_manifold(kin, x)
         if result.success:
             return result
     return result

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import StanceKinematics, project, with_contact
+from .kinematics import StanceKinematics, project_to_manifold, with_contact
 from .robot import Robot
 from .terrain import Terrain
 
@@ -37,7 +37,7 @@ def reachable_holds(robot: Robot, terrain: Terrain, contacts: dict[str, int], q:
     out = []
     for h in candidate_holds(robot, terrain, q, limb, used)[:max_candidates]:
         kin: StanceKinematics = with_contact(robot, terrain, others, limb, h)
-        res = project(kin, robot.to_x(q))
+        res = project_to_manifold(kin, robot.to_x(q))
         if res.success:
             out.append((h, robot.to_q(res.x)))
     return out

@@ -18,7 +18,7 @@ from planner import (
     make_backend,
     verify_plan,
 )
-from robots import StanceKinematics, find_start_configuration, load_scenario, project
+from robots import StanceKinematics, find_start_configuration, load_scenario, project_to_manifold
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def small_plan(sc, robot, q0, kin, shift=0.004, steps=10) -> Plan:
     c0 = kin.com(x)[:2]
     path = [q0]
     for k in range(1, steps + 1):
-        x = project(kin, x, com_target=c0 + np.array([0.0, shift * k])).x
+        x = project_to_manifold(kin, x, com_target=c0 + np.array([0.0, shift * k])).x
         path.append(robot.to_q(x))
     return Plan(robot=robot.name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
                 gravity=[0.0, 0.0, -9.81], holds=[h.to_dict() for h in sc.terrain.holds],

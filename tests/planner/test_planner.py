@@ -22,7 +22,7 @@ from robots import (
     available_scenarios,
     find_start_configuration,
     load_scenario,
-    project,
+    project_to_manifold,
     region_target,
 )
 from robots.kinematics import PROJECTION_TOLERANCE
@@ -43,7 +43,7 @@ def test_the_checker_rejects_a_cm_outside_the_region_and_accepts_one_inside(wall
     x0 = sc.robot().to_x(q0)
     assert validity(x0)
     cache = planner.guide_cache(sc.start_stance)
-    outside = project(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.5, 0.0]),
+    outside = project_to_manifold(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.5, 0.0]),
                       max_iterations=300)
     assert outside.success
     assert not cache.contains(kin.com(outside.x)[:2])
@@ -63,8 +63,8 @@ def test_the_cache_is_per_stance_and_reused_across_one_step_queries(wall):
     x0 = sc.robot().to_x(q0)
     cache = planner.guide_cache(sc.start_stance)
     for shift in (0.01, -0.01):
-        goal = project(kin, x0, com_target=region_target(cache, near=kin.com(x0)[:2] + shift,
-                                                         refine=None)).x
+        target = region_target(cache, near=kin.com(x0)[:2] + shift, refine=None)
+        goal = project_to_manifold(kin, x0, com_target=target).x
         plan_one_step(kin, v1, x0, goal, time_limit=5.0)
     assert planner.backend.tester(key, v1.stance) is tester
     assert planner.backend.stats.stances == 1
@@ -77,7 +77,7 @@ def test_a_one_step_plan_stays_on_the_manifold_and_valid(wall):
     validity = planner.validity(sc.start_stance)
     x0 = sc.robot().to_x(q0)
     target = kin.com(x0)[:2] + np.array([0.0, 0.06])
-    goal = project(kin, x0, com_target=target, max_iterations=200)
+    goal = project_to_manifold(kin, x0, com_target=target, max_iterations=200)
     assert goal.success and validity(goal.x)
     res = plan_one_step(kin, validity, x0, goal.x, time_limit=10.0, resolution=0.05)
     assert res.path is not None

@@ -17,7 +17,7 @@ from robots import (
     climbing_wall,
     flat_ground,
     load,
-    project,
+    project_to_manifold,
 )
 from robots.collision import stance_features
 from robots.contact_model import ContactGeometry
@@ -44,7 +44,7 @@ def standing(name, terrain, limbs=None):
     terrain = Terrain(terrain.holds + extra, terrain.boxes)
     contacts = {limb: start + i for i, limb in enumerate(limbs)}
     kin = StanceKinematics(robot, terrain, contacts)
-    res = project(kin, robot.to_x(q), max_iterations=200)
+    res = project_to_manifold(kin, robot.to_x(q), max_iterations=200)
     assert res.success
     return robot, kin, contacts, robot.to_q(res.x), terrain
 
@@ -109,7 +109,8 @@ def test_a_swing_foot_two_centimetres_under_the_ground_is_rejected():
     fake = Terrain(terrain.holds + (Hold((sunk.position[0] + 0.04, sunk.position[1], -0.02),
                                          (0, 0, 1), 0.7),), terrain.boxes)
     moved = dict(contacts, fl=len(terrain.holds))
-    res = project(StanceKinematics(robot, fake, moved), robot.to_x(q), max_iterations=200)
+    res = project_to_manifold(StanceKinematics(robot, fake, moved), robot.to_x(q),
+                              max_iterations=200)
     assert res.success
     q2 = robot.to_q(res.x)
     checker = CollisionChecker(robot, terrain)
@@ -128,8 +129,9 @@ def test_a_sole_tilted_by_five_degrees_is_rejected():
     a = math.radians(5.0)
     tilted = Hold(hold.position, (math.sin(a), 0.0, math.cos(a)), hold.friction)
     fake = Terrain(terrain.holds + (tilted,), terrain.boxes)
-    res = project(StanceKinematics(robot, fake, dict(contacts, left_foot=len(terrain.holds))),
-                  robot.to_x(q), max_iterations=200)
+    res = project_to_manifold(
+        StanceKinematics(robot, fake, dict(contacts, left_foot=len(terrain.holds))),
+        robot.to_x(q), max_iterations=200)
     assert res.success
     checker = CollisionChecker(robot, terrain)
     assert checker.in_collision(robot.to_q(res.x), stance_features(terrain, contacts))
@@ -146,7 +148,7 @@ def test_shins_through_a_wall_are_rejected():
     x = robot.to_x(robot.q_ref)
     x[:3] = (-0.25, -0.1, 0.72)  # behind the wall: every leg reaches through it
     x[3:6] = (0.0, -1.396, 0.0)
-    res = project(kin, x, max_iterations=300)
+    res = project_to_manifold(kin, x, max_iterations=300)
     assert res.success
     assert res.x[0] < -0.1
     assert checker.in_collision(robot.to_q(res.x), stance_features(terrain, contacts))

@@ -11,7 +11,7 @@ from robots import (
     flat_ground,
     load,
     load_scenario,
-    project,
+    project_to_manifold,
     reachable_holds,
     sample_on_manifold,
 )
@@ -59,7 +59,7 @@ def test_projection_lands_on_the_manifold_inside_the_joint_limits(name, n):
     successes = 0
     for _ in range(20):
         x0 = robot.to_x(q) + rng.normal(0, 0.05, robot.n_coordinates)
-        res = project(kin, x0)
+        res = project_to_manifold(kin, x0)
         if res.success:
             successes += 1
             assert np.max(np.abs(kin.residual(res.x))) <= PROJECTION_TOLERANCE
@@ -73,7 +73,7 @@ def test_projection_reports_failure_for_an_unreachable_hold():
     far = int(np.argmax([np.linalg.norm(h.position) for h in terrain.holds]))
     near = int(np.argmin([np.linalg.norm(h.position) for h in terrain.holds]))
     kin = StanceKinematics(robot, terrain, {"fl": near, "hr": far})  # 1.5 m apart
-    res = project(kin, robot.to_x(robot.q_ref))
+    res = project_to_manifold(kin, robot.to_x(robot.q_ref))
     assert not res.success and res.error > 0.1
 
 
@@ -91,7 +91,7 @@ def test_projection_with_a_cm_target_moves_the_cm_there():
     robot, terrain, q, contacts = stance_on_flat_ground("climber", 4)
     kin = StanceKinematics(robot, terrain, contacts)
     target = kin.com(robot.to_x(q))[:2] + np.array([0.03, -0.02])
-    res = project(kin, robot.to_x(q), com_target=target)
+    res = project_to_manifold(kin, robot.to_x(q), com_target=target)
     assert res.success
     assert np.linalg.norm(kin.com(res.x)[:2] - target) < 2e-3
 
