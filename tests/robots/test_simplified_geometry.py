@@ -76,3 +76,26 @@ def test_checker_with_hulls_never_accepts_what_the_exact_checker_rejects(name):
             rejected += 1
             assert hulls.in_collision(q)
     assert rejected > 0
+
+
+@pytest.mark.parametrize("name", MESH_ROBOTS)
+def test_every_mesh_vertex_lies_inside_its_hull(name):
+    """Containment, checked directly: each mesh's vertices satisfy every facet inequality of the
+    hull that replaces it (facets from scipy's qhull on the hull's points)."""
+    from scipy.spatial import ConvexHull
+
+    robot = robots.load(name)
+    simple = simplified_geometry(robot).model
+    checked = 0
+    for g, go in enumerate(robot.collision_model.geometryObjects):
+        hull = simple.geometryObjects[g].geometry
+        if not hasattr(go.geometry, "vertices") or type(hull).__name__ not in ("Convex",
+                                                                                "ConvexBase"):
+            continue
+        mesh = np.asarray(go.geometry.vertices(), dtype=float)
+        points = np.asarray(hull.points(), dtype=float)
+        facets = ConvexHull(points).equations  # n·x + c ≤ 0 inside
+        scale = float(np.ptp(points, axis=0).max())
+        assert (mesh @ facets[:, :3].T + facets[:, 3]).max() <= 1e-9 * scale, go.name
+        checked += 1
+    assert checked == simplified_geometry(robot).hulls
