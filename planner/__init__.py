@@ -21,9 +21,10 @@ from .equilibrium_backends import (
     make_backend,
 )
 from .exceptions import PlanFileError, PlannerError, UnknownBackend
+from .heuristic import GoalHeuristic
 from .one_step import OneStepResult, plan_one_step
 from .plan import Plan, PlanStep, configuration_distance
-from .search import GoalHeuristic, PlannerSettings, PlanResult, StancePlanner, plan_scenario
+from .search import PlannerSettings, PlanResult, StancePlanner, plan_scenario
 from .validity import StanceValidity, ValidityStats
 from .verify import VerifyReport, verify_plan
 

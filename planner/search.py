@@ -5,11 +5,10 @@ its hold to another hold b in two stance changes: within σ to a configuration T
 inside the region of σ − L (so L can let go), then within σ − L to a configuration T2 with L
 on b, CM still inside the region of σ − L (so the robot is in equilibrium before and after
 touching b). A free limb can also be added to a hold directly (one stance change). Transition
-configurations are sampled the way the support region suggests: CM targets inside the inner
-polygon that σ − L's TEST-SAMPLE cache already holds, reached by inverse kinematics with a CM
-task; random configurations on the manifold are the fallback. Failed transitions are
-remembered; the frontier is ordered by f = g + w·h, g the stance changes so far and h the
-heuristic (:class:`GoalHeuristic`, replaceable).
+configurations are sampled the way the support region suggests (:mod:`planner.transitions`).
+Failed transitions are remembered; the frontier is ordered by f = g + w·h, g the stance
+changes so far and h the heuristic (:class:`planner.heuristic.GoalHeuristic`, replaceable).
+When a stance's region reaches a CM goal, the CM is moved into it within that stance.
 """
 
 from __future__ import annotations
@@ -24,38 +23,28 @@ from typing import Any
 
 import numpy as np
 
-from equilibrium import Stance, TestSampleCache, points_in_convex_polygon
+from equilibrium import Stance, TestSampleCache
 from equilibrium.polygons import clip_half_plane
 from robots import (
     CollisionChecker,
-    Goal,
-    Hold,
-    Robot,
     Scenario,
     StanceKinematics,
-    Terrain,
     candidate_holds,
     find_start_configuration,
     project_to_manifold,
-    region_target,
-    sample_on_manifold,
 )
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
+from .heuristic import GoalHeuristic
 from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
 from .plan import Plan
 from .plan_assembly import assemble_plan
+from .transitions import TransitionSampling
 from .validity import StanceValidity, ValidityStats, stance_key
 
 log = logging.getLogger(__name__)
 
 Contacts = dict[str, int]
-
-CM_TARGET_INSET: float = 0.03
-"""How far (m) a CM target is placed inside the region beyond its point nearest the CM."""
-
-CM_TARGET_SPREAD: float = 0.04
-"""Standard deviation (m) of the further CM targets around the first."""
 
 DEFAULT_MARGIN: float = 0.01
 """Equilibrium margin (m) the planner keeps by default: the CM stays at least this far inside
@@ -64,93 +53,6 @@ the support region of every stance it stands in (``--margin``)."""
 HOLD_DISTANCE_WEIGHT: float = 0.5
 """Weight (dimensionless) of a hold's distance from the limb's end-effector when candidate
 holds are ordered; their progress towards the goal (m) counts with weight 1."""
-
-
-SWING_CLEARANCE_RADII: float = 3.0
-"""A swinging limb lifts its contact feature at least this many foot-sphere radii off a hold."""
-
-SWING_CLEARANCE_REACH: float = 0.1
-"""... and at least this fraction (dimensionless) of the limb's reach."""
-
-
-def swing_clearance(robot: Robot, limb: str) -> float:
-    """How far (m) a swinging limb's feature is lifted off a hold before it moves on: the
-    larger of SWING_CLEARANCE_RADII foot radii and SWING_CLEARANCE_REACH of its reach."""
-    return max(SWING_CLEARANCE_RADII * robot.contact_geometry[limb].radius,
-               SWING_CLEARANCE_REACH * robot.limb_reach[limb])
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    n = float(np.linalg.norm(v))
-    return v / n if n > 0 else v
-
-
-ADVANCE_PER_REACH: float = 1.0 / 8.0
-"""CM progress one stance change typically makes, as a fraction (dimensionless) of the robot's
-median limb reach (hip to foot): 5.4 cm for the climber, 10 cm for HyQ and TALOS's legs."""
-
-
-def typical_advance(robot: Robot) -> float:
-    """CM progress (m) one stance change typically makes: ADVANCE_PER_REACH × median reach."""
-    return ADVANCE_PER_REACH * float(np.median(list(robot.limb_reach.values())))
-
-
-STANCE_WEIGHT: float = 0.5
-"""Share (dimensionless) of :class:`GoalHeuristic`'s CM estimate taken from the stance's holds
-rather than from the configuration's CM (see there)."""
-
-
-@dataclass
-class GoalHeuristic:
-    """h(node): distance still to cover, in stance changes.
-
-    For a CM goal: the distance (m) from an estimate of the CM to the goal box divided by
-    ``advance`` (m of CM progress one stance change typically makes; by default
-    :func:`typical_advance` of the robot). The estimate blends the configuration's CM with
-    the CM the stance itself suggests (``stance_weight`` of the latter): each limb that stood
-    in the start stance votes for its hold plus the offset from its start hold to the start CM
-    (:meth:`anchor`). A node's configuration keeps the CM where the last transition left it,
-    so without the stance's vote a foot step forward and a step sideways look alike until a
-    later transition moves the CM. For a hold goal: the distance from the limb's end-effector
-    to the goal hold divided by ``advance``, plus 1 while the limb is not on it. ``weight``
-    multiplies h in f = g + weight·h (weight > 1: greedier).
-    """
-
-    goal: Goal
-    advance: float | None = None
-    weight: float = 4.0
-    stance_weight: float = STANCE_WEIGHT
-    _offsets: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-
-    def anchor(self, robot: Robot, terrain: Terrain, contacts: Contacts, q: np.ndarray
-               ) -> None:
-        """Record the start: each standing limb's offset from its hold to the CM."""
-        com = robot.com(q)
-        self._offsets = {limb: com - terrain.hold(h).r for limb, h in contacts.items()}
-
-    def estimated_com(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray
-                      ) -> np.ndarray:
-        """The blended CM estimate (m) of the class docstring."""
-        com = robot.com(q)
-        votes = [terrain.hold(h).r + self._offsets[limb] for limb, h in contacts.items()
-                 if limb in self._offsets]
-        if not votes or self.stance_weight <= 0:
-            return com
-        return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
-
-    def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
-        advance = self.advance if self.advance is not None else typical_advance(robot)
-        if self.goal.kind == "cm":
-            com = self.estimated_com(robot, terrain, contacts, q)
-            lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
-            gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
-            return float(np.linalg.norm(gap)) / advance
-        assert self.goal.limb is not None and self.goal.hold is not None
-        if contacts.get(self.goal.limb) == self.goal.hold:
-            return 0.0
-        p = robot.limb_positions(q)[self.goal.limb]
-        d = float(np.linalg.norm(p - terrain.hold(self.goal.hold).r))
-        return d / advance + 1.0
 
 
 @dataclass
@@ -227,7 +129,7 @@ class PlanResult:
     message: str = ""
 
 
-class StancePlanner:
+class StancePlanner(TransitionSampling):
     """The search over the stance graph for one scenario (see the module docstring)."""
 
     def __init__(self, scenario: Scenario, settings: PlannerSettings | None = None,
@@ -285,63 +187,6 @@ class StancePlanner:
         return self.guide.cache(stance_key(contacts), self.equilibrium_stance(contacts))
 
     # ------------------------------------------------------------------ sampling
-    def _cm_targets(self, contacts: Contacts, near: np.ndarray, count: int) -> list[np.ndarray]:
-        """CM targets inside the inner polygon of ``contacts``'s cache, close to ``near``: the
-        polygon's point nearest to it moved CM_TARGET_INSET inwards, then random points
-        around it (spread CM_TARGET_SPREAD) that lie inside the polygon."""
-        cache = self.guide_cache(contacts)
-        cache.approx.initialize()
-        cache._pair = cache.approx.pair
-        inner = cache.inner
-        if len(inner) < 3:
-            return []
-        centre = inner.mean(axis=0)
-        if cache.contains(near):
-            first = np.asarray(near, dtype=float)
-        else:
-            first = region_target(cache, near=near, inset=0.0, refine=None)
-            d = centre - first
-            first = first + d * min(1.0, CM_TARGET_INSET / max(float(np.linalg.norm(d)), 1e-12))
-        out = [first]
-        tries = 0
-        while len(out) < count - 1 and tries < 20 * count:
-            tries += 1
-            p = first + self.rng.normal(0.0, CM_TARGET_SPREAD, 2)
-            if points_in_convex_polygon(p[None, :], inner)[0]:
-                out.append(p)
-        out.append(first + 0.3 * (centre - first))  # a deeper one, for a firmer stance
-        return out
-
-    def _sample(self, kin: StanceKinematics, x_from: np.ndarray, check: StanceValidity,
-                cm_contacts: Contacts, keep_cm: bool = False) -> np.ndarray | None:
-        """A configuration on ``kin``'s manifold, valid for ``check``, near ``x_from``.
-
-        Guided first (CM targets inside the region of ``cm_contacts``), then random.
-        """
-        t0 = time.perf_counter()
-        try:
-            near = kin.com(x_from)[:2]
-            targets = [near] if keep_cm else []
-            if self.settings.guided:
-                targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
-            for target in targets:
-                self.stats.guided_samples += 1
-                res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
-                              posture_gain=0.05, max_iterations=80)
-                if res.success and check(res.x):
-                    self.stats.guided_successes += 1
-                    return res.x
-            for _ in range(self.settings.random_samples):
-                self.stats.random_samples += 1
-                res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
-                                         rotation_spread=0.1, attempts=3)
-                if res.success and check(res.x):
-                    self.stats.random_successes += 1
-                    return res.x
-            return None
-        finally:
-            self.stats.time_sampling += time.perf_counter() - t0
-
     def _one_step(self, contacts: Contacts, a: np.ndarray, b: np.ndarray,
                   deadline: float) -> list[np.ndarray] | None:
         t0 = time.perf_counter()
@@ -356,25 +201,6 @@ class StancePlanner:
         if res.path is None:
             self.stats.one_step_failures += 1
         return res.path
-
-    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray,
-                rise: float = 0.0) -> np.ndarray | None:
-        """A configuration of ``contacts`` (``limb`` free) near x with ``limb``'s contact
-        feature :func:`swing_clearance` away from ``hold``, along the mean of the hold's normal
-        and the direction from the hold to the robot's base, and ``rise`` (m) higher, valid for
-        ``contacts``."""
-        h = self.terrain.hold(hold)
-        up = h.nu + _unit(x[:3] - h.r)
-        up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
-        lifted = h.r + swing_clearance(self.robot, limb) * up + np.array([0.0, 0.0, rise])
-        virtual = Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
-                       h.friction, yaw=h.yaw, name="lifted")
-        terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
-        kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
-        res = project_to_manifold(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
-        if not res.success or not self.validity(contacts)(res.x):
-            return None
-        return res.x
 
     def _swing(self, contacts: Contacts, limb: str, lift_off: int | None, touch_down: int,
                a: np.ndarray, b: np.ndarray, deadline: float) -> list[np.ndarray] | None:

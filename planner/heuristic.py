@@ -1,0 +1,84 @@
+"""The search's heuristic: how many stance changes remain to the goal (:class:`GoalHeuristic`).
+
+Its unit is the CM progress one stance change typically makes, from the robot's own reach
+(:func:`typical_advance`), so that the same weight means the same greediness for a 2.5 kg
+Solo-12 and an 87 kg HyQ. Users may pass any callable ``h(robot, terrain, contacts, q)`` to
+:class:`planner.StancePlanner` instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robots import Goal, Robot, Terrain
+
+Contacts = dict[str, int]
+
+ADVANCE_PER_REACH: float = 1.0 / 8.0
+"""CM progress one stance change typically makes, as a fraction (dimensionless) of the robot's
+median limb reach (hip to foot): 5.4 cm for the climber, 10 cm for HyQ and TALOS's legs."""
+
+
+def typical_advance(robot: Robot) -> float:
+    """CM progress (m) one stance change typically makes: ADVANCE_PER_REACH × median reach."""
+    return ADVANCE_PER_REACH * float(np.median(list(robot.limb_reach.values())))
+
+
+STANCE_WEIGHT: float = 0.5
+"""Share (dimensionless) of :class:`GoalHeuristic`'s CM estimate taken from the stance's holds
+rather than from the configuration's CM (see there)."""
+
+
+@dataclass
+class GoalHeuristic:
+    """h(node): distance still to cover, in stance changes.
+
+    For a CM goal: the distance (m) from an estimate of the CM to the goal box divided by
+    ``advance`` (m of CM progress one stance change typically makes; by default
+    :func:`typical_advance` of the robot). The estimate blends the configuration's CM with
+    the CM the stance itself suggests (``stance_weight`` of the latter): each limb that stood
+    in the start stance votes for its hold plus the offset from its start hold to the start CM
+    (:meth:`anchor`). A node's configuration keeps the CM where the last transition left it,
+    so without the stance's vote a foot step forward and a step sideways look alike until a
+    later transition moves the CM. For a hold goal: the distance from the limb's end-effector
+    to the goal hold divided by ``advance``, plus 1 while the limb is not on it. ``weight``
+    multiplies h in f = g + weight·h (weight > 1: greedier).
+    """
+
+    goal: Goal
+    advance: float | None = None
+    weight: float = 4.0
+    stance_weight: float = STANCE_WEIGHT
+    _offsets: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+    def anchor(self, robot: Robot, terrain: Terrain, contacts: Contacts, q: np.ndarray
+               ) -> None:
+        """Record the start: each standing limb's offset from its hold to the CM."""
+        com = robot.com(q)
+        self._offsets = {limb: com - terrain.hold(h).r for limb, h in contacts.items()}
+
+    def estimated_com(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray
+                      ) -> np.ndarray:
+        """The blended CM estimate (m) of the class docstring."""
+        com = robot.com(q)
+        votes = [terrain.hold(h).r + self._offsets[limb] for limb, h in contacts.items()
+                 if limb in self._offsets]
+        if not votes or self.stance_weight <= 0:
+            return com
+        return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
+
+    def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
+        advance = self.advance if self.advance is not None else typical_advance(robot)
+        if self.goal.kind == "cm":
+            com = self.estimated_com(robot, terrain, contacts, q)
+            lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
+            gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
+            return float(np.linalg.norm(gap)) / advance
+        assert self.goal.limb is not None and self.goal.hold is not None
+        if contacts.get(self.goal.limb) == self.goal.hold:
+            return 0.0
+        p = robot.limb_positions(q)[self.goal.limb]
+        d = float(np.linalg.norm(p - terrain.hold(self.goal.hold).r))
+        return d / advance + 1.0

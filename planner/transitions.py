@@ -1,0 +1,163 @@
+"""Transition sampling for the stance-graph search (Bretl, IJRR 2006, Sec. 4).
+
+A transition configuration lies on the manifolds of two stances at once (σ and σ − L, or
+σ − L and σ − L + b) with the CM inside the support region of the smaller one. It is sampled
+the way the support region suggests: CM targets inside the inner polygon that the stance's
+TEST-SAMPLE cache already holds (Fig. 7's polygons, refined only as queries needed them),
+reached by inverse kinematics with a CM task (:func:`robots.project_to_manifold`); random
+configurations on the manifold are the fallback. A swinging limb's lift-off and touch-down go
+through *lifted* configurations, its contact feature :func:`swing_clearance` off the hold.
+
+:class:`TransitionSampling` holds these methods for :class:`planner.StancePlanner`, which
+provides the per-stance objects (kinematics, validity, guide caches), the random generator,
+the settings and the statistics they use.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from equilibrium import TestSampleCache, points_in_convex_polygon
+from robots import (
+    Hold,
+    Robot,
+    StanceKinematics,
+    Terrain,
+    project_to_manifold,
+    region_target,
+    sample_on_manifold,
+)
+
+from .validity import StanceValidity
+
+if TYPE_CHECKING:
+    from .search import PlannerSettings, SearchStats
+
+Contacts = dict[str, int]
+
+CM_TARGET_INSET: float = 0.03
+"""How far (m) a CM target is placed inside the region beyond its point nearest the CM."""
+
+CM_TARGET_SPREAD: float = 0.04
+"""Standard deviation (m) of the further CM targets around the first."""
+
+SWING_CLEARANCE_RADII: float = 3.0
+"""A swinging limb lifts its contact feature at least this many foot-sphere radii off a hold."""
+
+SWING_CLEARANCE_REACH: float = 0.1
+"""... and at least this fraction (dimensionless) of the limb's reach."""
+
+
+def swing_clearance(robot: Robot, limb: str) -> float:
+    """How far (m) a swinging limb's feature is lifted off a hold before it moves on: the
+    larger of SWING_CLEARANCE_RADII foot radii and SWING_CLEARANCE_REACH of its reach."""
+    return max(SWING_CLEARANCE_RADII * robot.contact_geometry[limb].radius,
+               SWING_CLEARANCE_REACH * robot.limb_reach[limb])
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else v
+
+
+class TransitionSampling:
+    """Sampling of transition and lifted configurations (a mix-in of
+    :class:`planner.StancePlanner`: it uses ``robot``, ``terrain``, ``settings``, ``stats``,
+    ``rng``, ``kinematics()``, ``validity()`` and ``guide_cache()``)."""
+
+    robot: Robot
+    terrain: Terrain
+    settings: PlannerSettings
+    stats: SearchStats
+    rng: np.random.Generator
+
+    def kinematics(self, contacts: Contacts) -> StanceKinematics:
+        """Closure constraint of a stance (the planner's, built once)."""
+        raise NotImplementedError
+
+    def validity(self, contacts: Contacts) -> StanceValidity:
+        """Validity checker of a stance (the planner's, built once)."""
+        raise NotImplementedError
+
+    def guide_cache(self, contacts: Contacts) -> TestSampleCache:
+        """TEST-SAMPLE cache of a stance, for CM targets (the planner's)."""
+        raise NotImplementedError
+
+    def _cm_targets(self, contacts: Contacts, near: np.ndarray, count: int) -> list[np.ndarray]:
+        """CM targets inside the inner polygon of ``contacts``'s cache, close to ``near``: the
+        polygon's point nearest to it moved CM_TARGET_INSET inwards, then random points
+        around it (spread CM_TARGET_SPREAD) that lie inside the polygon."""
+        cache = self.guide_cache(contacts)
+        cache.approx.initialize()
+        cache._pair = cache.approx.pair
+        inner = cache.inner
+        if len(inner) < 3:
+            return []
+        centre = inner.mean(axis=0)
+        if cache.contains(near):
+            first = np.asarray(near, dtype=float)
+        else:
+            first = region_target(cache, near=near, inset=0.0, refine=None)
+            d = centre - first
+            first = first + d * min(1.0, CM_TARGET_INSET / max(float(np.linalg.norm(d)), 1e-12))
+        out = [first]
+        tries = 0
+        while len(out) < count - 1 and tries < 20 * count:
+            tries += 1
+            p = first + self.rng.normal(0.0, CM_TARGET_SPREAD, 2)
+            if points_in_convex_polygon(p[None, :], inner)[0]:
+                out.append(p)
+        out.append(first + 0.3 * (centre - first))  # a deeper one, for a firmer stance
+        return out
+
+    def _sample(self, kin: StanceKinematics, x_from: np.ndarray, check: StanceValidity,
+                cm_contacts: Contacts, keep_cm: bool = False) -> np.ndarray | None:
+        """A configuration on ``kin``'s manifold, valid for ``check``, near ``x_from``.
+
+        Guided first (CM targets inside the region of ``cm_contacts``), then random.
+        """
+        t0 = time.perf_counter()
+        try:
+            near = kin.com(x_from)[:2]
+            targets = [near] if keep_cm else []
+            if self.settings.guided:
+                targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
+            for target in targets:
+                self.stats.guided_samples += 1
+                res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
+                              posture_gain=0.05, max_iterations=80)
+                if res.success and check(res.x):
+                    self.stats.guided_successes += 1
+                    return res.x
+            for _ in range(self.settings.random_samples):
+                self.stats.random_samples += 1
+                res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
+                                         rotation_spread=0.1, attempts=3)
+                if res.success and check(res.x):
+                    self.stats.random_successes += 1
+                    return res.x
+            return None
+        finally:
+            self.stats.time_sampling += time.perf_counter() - t0
+
+    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray,
+                rise: float = 0.0) -> np.ndarray | None:
+        """A configuration of ``contacts`` (``limb`` free) near x with ``limb``'s contact
+        feature :func:`swing_clearance` away from ``hold``, along the mean of the hold's normal
+        and the direction from the hold to the robot's base, and ``rise`` (m) higher, valid for
+        ``contacts``."""
+        h = self.terrain.hold(hold)
+        up = h.nu + _unit(x[:3] - h.r)
+        up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
+        lifted = h.r + swing_clearance(self.robot, limb) * up + np.array([0.0, 0.0, rise])
+        virtual = Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
+                       h.friction, yaw=h.yaw, name="lifted")
+        terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
+        kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
+        res = project_to_manifold(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
+        if not res.success or not self.validity(contacts)(res.x):
+            return None
+        return res.x
