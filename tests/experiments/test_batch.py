@@ -64,7 +64,8 @@ def test_every_shipped_batch_file_loads_with_shipped_scenarios(path):
     cfg = load_batch(path)
     assert cfg.tasks()
     shipped = set(available_scenarios())
-    assert all(s in shipped or Path(s).exists() for s in cfg.scenarios)
+    assert all(s in shipped or Path(s).exists() or (path.parent / s).exists()
+               for s in cfg.scenarios)
 
 
 def test_the_suites_cover_every_shipped_scenario():
