@@ -9,6 +9,7 @@ read). Only the plan's ``extra_frames`` (geometry the URDF lacks) are added.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -54,6 +55,9 @@ class VerifyModel:
 
 def build_model(plan: Plan) -> VerifyModel:
     """Rebuild the robot of ``plan`` (:class:`PlanFileError` if its files do not load)."""
+    if not Path(plan.urdf).is_file():  # before urdfdom, which prints its own lines
+        raise PlanFileError(f"urdf: no such file {plan.urdf} (the plan names the robot's files "
+                            "by absolute path: were they moved?)")
     try:
         model, gmodel, _ = pin.buildModelsFromUrdf(plan.urdf, package_dirs=plan.package_dirs,
                                                    root_joint=pin.JointModelFreeFlyer())

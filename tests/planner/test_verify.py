@@ -159,6 +159,18 @@ def test_feet_resting_on_their_holds_verify(climber):
     assert any("start stance" in n and "skipped" in n for n in report.notes)
 
 
+def test_a_plan_whose_urdf_has_moved_is_one_error_line(climber, tmp_path, capsys):
+    doc = four(climber)
+    doc["urdf"] = str(tmp_path / "gone" / "climber.urdf")
+    with pytest.raises(PlanFileError, match="no such file"):
+        verify(doc)
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+
+
 def test_lifting_a_foot_and_putting_it_back_verifies_with_its_start(climber):
     report = verify(multi(climber))
     assert report.ok, report.failures
