@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from experiments.paper.table import markdown_table, write_csv
+from planner import PlannerError
 from robots import (
     CollisionChecker,
     StanceKinematics,
@@ -69,8 +70,12 @@ def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict]]
     from planner.plan import Plan
 
     items: list[tuple[np.ndarray, dict]] = []
+    holds = np.array([h.position for h in terrain.holds])
     for path in sorted(folder.glob("*.json")):
         plan = Plan.load(path)
+        theirs = np.array([h["position"] for h in plan.holds])
+        if theirs.shape != holds.shape or not np.allclose(theirs, holds):
+            raise ValueError(f"{path}: made on other holds than the scenario's")
         stances = [{c["limb"]: c["hold"] for c in plan.stances[step.stance]}
                    for step in plan.steps]
         for k, step in enumerate(plan.steps):
@@ -144,7 +149,11 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
             return 2
         sc = load_scenario(name)
-        items = _plan_configurations(Path(folder), sc.terrain)
+        try:
+            items = _plan_configurations(Path(folder), sc.terrain)
+        except (ValueError, PlannerError) as exn:
+            print(f"error: --plans {spec}: {exn}", file=sys.stderr)
+            return 2
         print(f"{folder}: {len(items)} configurations of {name}", file=sys.stderr, flush=True)
         rows.append(bench_configurations(f"{name} (plans)", sc, items))
     write_csv(out / "checks.csv", rows)
