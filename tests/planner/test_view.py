@@ -191,8 +191,11 @@ def test_the_live_view_command_prints_a_loopback_url_and_stops_on_ctrl_c(tmp_pat
     import sys
     import time
 
+    # A suite launched in the background of a non-interactive shell ignores SIGINT, and a child
+    # inherits that (Python then installs no KeyboardInterrupt handler): give Ctrl-C back.
     proc = subprocess.Popen([sys.executable, "-m", "experiments.cli", "view", "climber-wall"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         line = proc.stdout.readline()
         assert line.startswith("viewer: http://127.0.0.1:"), line
