@@ -73,6 +73,8 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
         checked = [r for r in found if r["verified"] is not None]
         failing = sum(1 for r in checked if not r["verified"])
         changes = [r["stance_changes"] for r in found if r["stance_changes"] is not None]
+        per_metre = [r["stance_changes"] / r["progress_m"] for r in found
+                     if r["stance_changes"] is not None and (r.get("progress_m") or 0.0) > 0.01]
         out.append({
             "scenario": k[0], "equilibrium": k[1], "planner": k[2], "time_limit": k[3],
             "settings": k[4], "tasks": len(rs), "found": len(found),
@@ -100,6 +102,8 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
                                 if queries else None),
             "cache_hit_rate": _weighted([(r["hit_rate"], r["cm_queries"]) for r in ran]),
             "stance_changes_median": _pct(changes, 50),
+            # Plan quality: stance changes per metre the stance moved (its holds' centroid).
+            "stance_changes_per_m_median": _pct(per_metre, 50),
             "plans_verified": len(checked),
             "plans_failing_verify": failing,
             "verify_fail_fraction": failing / len(checked) if checked else None,
@@ -111,7 +115,8 @@ MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "t
               "success_rate", "time_median_s", "time_p90_s", "validity_time_median_s",
               "validity_time_fraction", "one_step_time_fraction", "validity_us_per_check",
               "equilibrium_us_per_query", "socps_per_query", "cache_hit_rate",
-              "stance_changes_median", "errors", "timeouts", "verify_fail_fraction")
+              "stance_changes_median", "stance_changes_per_m_median", "errors", "timeouts",
+              "verify_fail_fraction")
 
 
 def markdown_table(summary: list[dict[str, Any]]) -> str:
@@ -266,8 +271,36 @@ def write_report(folder: str | Path, out: str | Path | None = None, *, all_rows:
                          path=str(getattr(exn, "filename", None) or dest)) from None
 
 
+def hold_progress(plan: dict[str, Any]) -> float | None:
+    """How far (m) a plan file's stances moved: the distance between the centroids of the holds
+    of its first and its last stance (None for a plan without steps)."""
+    steps, stances, holds = plan.get("steps") or [], plan["stances"], plan["holds"]
+    if not steps:
+        return None
+
+    def centroid(stance: int) -> np.ndarray:
+        return np.mean([holds[c["hold"]]["position"] for c in stances[stance]], axis=0)
+
+    return float(np.linalg.norm(centroid(steps[-1]["stance"]) - centroid(steps[0]["stance"])))
+
+
+def _with_progress(rows: list[dict[str, Any]], folder: Path) -> list[dict[str, Any]]:
+    """Rows with ``progress_m`` (:func:`hold_progress` of their plan file, when it is there)."""
+    out = []
+    for r in rows:
+        progress = None
+        if r.get("plan_path"):
+            try:
+                progress = hold_progress(json.loads((folder / r["plan_path"]).read_text()))
+            except (OSError, ValueError, KeyError, IndexError, TypeError):
+                progress = None  # a missing or foreign plan file: no quality figure
+        out.append({**r, "progress_m": progress})
+    return out
+
+
 def _write(rows: list[dict[str, Any]], keys: list[str] | None, chosen: dict[str, Any] | None,
            folder: Path, dest: Path) -> dict[str, Any]:
+    rows = _with_progress(rows, folder)
     table_rows = [{c: (_settings_text(r[c]) if c == "settings" else r.get(c))
                    for c in TASK_COLUMNS} for r in rows]
     write_csv(dest / "tasks.csv", table_rows)

@@ -425,3 +425,24 @@ def test_a_zero_margin_is_a_setting_but_a_negative_one_is_not(tmp_path):
         load_batch(_batch(tmp_path, MINIMAL + "[settings]\nmargin = -0.01\n"))
     with pytest.raises(BatchError, match=r"settings\.resolution: expects float values \(positive"):
         load_batch(_batch(tmp_path, MINIMAL + "[settings]\nresolution = 0.0\n"))
+
+
+def test_plan_quality_is_stance_changes_per_metre_of_hold_progress():
+    from experiments.batch.report import hold_progress
+
+    holds = [{"position": p} for p in ([0, 0, 0], [0, 0.2, 0], [1.0, 0, 0], [1.0, 0.2, 0])]
+    plan = {"holds": holds, "stances": [[{"limb": "a", "hold": 0}, {"limb": "b", "hold": 1}],
+                                        [{"limb": "a", "hold": 2}, {"limb": "b", "hold": 3}]],
+            "steps": [{"stance": 0, "path": []}, {"stance": 1, "path": []}]}
+    assert hold_progress(plan) == pytest.approx(1.0)
+    assert hold_progress({**plan, "steps": []}) is None
+    base = {"scenario": "s", "equilibrium": "test-sample", "planner": "KPIECE1",
+            "time_limit": 60.0, "settings": {}, "status": "found", "time_s": 1.0,
+            "validity_time_s": 0.1, "validity_checks": 10, "cm_queries": 10,
+            "equilibrium_time_s": 0.01, "socps": 1, "hit_rate": 0.9, "verified": 1,
+            "one_step_time_s": 0.5}
+    rows = [{**base, "stance_changes": 10, "progress_m": 0.5},
+            {**base, "stance_changes": 30, "progress_m": 1.0},
+            {**base, "stance_changes": 5, "progress_m": 0.0}]  # no progress: not counted
+    (row,) = summarise(rows)
+    assert row["stance_changes_per_m_median"] == pytest.approx(25.0)
