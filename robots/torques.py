@@ -53,7 +53,8 @@ import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
 
-from equilibrium.tolerances import ACCEPT_RESIDUAL, SOLVER_MAX_ITERATIONS, SOLVER_TOLERANCE
+from equilibrium.clarabel_solver import solver_settings
+from equilibrium.tolerances import ACCEPT_RESIDUAL
 
 from .exceptions import TorqueLimitError, TorqueSolverError
 
@@ -246,17 +247,6 @@ def _skews(d: np.ndarray) -> np.ndarray:
     S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -d[2], d[1], -d[0]
     S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = d[2], -d[1], d[0]
     return S
-
-
-def _settings() -> clarabel.DefaultSettings:
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.presolve_enable = False  # so that update() is always allowed
-    settings.tol_gap_abs = SOLVER_TOLERANCE
-    settings.tol_gap_rel = SOLVER_TOLERANCE
-    settings.tol_feas = SOLVER_TOLERANCE
-    settings.max_iter = SOLVER_MAX_ITERATIONS
-    return settings
 
 
 @dataclass(frozen=True)
@@ -485,7 +475,7 @@ class TorqueEquilibrium:
     def _fresh(self) -> clarabel.DefaultSolver:
         n = self._shape[1]
         return clarabel.DefaultSolver(sp.csc_matrix((n, n)), self._q, self._csc(),
-                                      self._b.copy(), self._cones, _settings())
+                                      self._b.copy(), self._cones, solver_settings())
 
     def _residual(self, x: np.ndarray) -> float:
         """Largest constraint violation of x (scaled units)."""
