@@ -70,14 +70,14 @@ def test_torques_on_bad_input_prints_one_error_line(tmp_path, capsys):
 def test_a_solver_failure_exits_3(standing, monkeypatch, capsys):
     import robots.torques as torques
 
-    original = torques._settings
+    original = torques.solver_settings
 
     def one_iteration():
         s = original()
         s.max_iter = 1
         return s
 
-    monkeypatch.setattr(torques, "_settings", one_iteration)
+    monkeypatch.setattr(torques, "solver_settings", one_iteration)
     code, _, err = run(["torques", standing[1]], capsys)
     assert code == 3 and err.startswith("error: solver failure: ")
 

@@ -199,14 +199,14 @@ def test_an_unknown_solver_status_is_a_typed_error(wall, monkeypatch):
     import robots.torques as torques
 
     sc, q = wall
-    original = torques._settings
+    original = torques.solver_settings
 
     def one_iteration():
         s = original()
         s.max_iter = 1
         return s
 
-    monkeypatch.setattr(torques, "_settings", one_iteration)
+    monkeypatch.setattr(torques, "solver_settings", one_iteration)
     with pytest.raises(TorqueSolverError) as info:
         torque_test(sc.robot(), sc.terrain, sc.start_stance, q)
     assert "MaxIterations" in str(info.value.status)
