@@ -34,7 +34,7 @@ import pinocchio as pin
 from .contact_model import ContactGeometry
 from .physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from .robot import Robot
-from .simplified_geometry import SimplifiedGeometry, convex_hull_model
+from .simplified_geometry import SimplifiedGeometry, apply_hull_margin, convex_hull_model
 from .terrain import Hold, Terrain
 
 SAMPLE_SPACING: float = 0.005
@@ -271,6 +271,8 @@ class CollisionChecker:
                 gm.addCollisionPair(pin.CollisionPair(g, t))
         self.geometry_model = gm
         self.geometry_data = pin.GeometryData(gm)
+        if simplified:
+            apply_hull_margin(gm, self.geometry_data)
         self._data = robot.model.createData()
         self._pair_index = {(p.first, p.second): k for k, p in enumerate(gm.collisionPairs)}
         self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)

@@ -28,6 +28,13 @@ import pinocchio as pin
 
 log = logging.getLogger(__name__)
 
+HULL_SECURITY_MARGIN: float = 1e-3
+"""Distance (m) under which a pair with a convex hull counts as colliding in the planner's checks.
+Coal's GJK on two hulls, without contact computation (Pinocchio's request), answered "apart"
+for TALOS's torso and upper arm 0.04–0.7 mm into each other in a talos-stairs plan that
+``verify`` then rejected; with this margin those configurations are rejected, and no hull pair
+comes within it at the reference posture."""
+
 EXACT_SUFFIX = "/exact"
 """Name suffix of the exact copy of a geometry kept for a pair whose hulls touch at the
 reference posture."""
@@ -62,6 +69,14 @@ def _hull(geometry) -> coal.CollisionGeometry | None:
     return geometry.convex
 
 
+def apply_hull_margin(gm: pin.GeometryModel, gd: pin.GeometryData) -> None:
+    """Give every pair with a convex hull the HULL_SECURITY_MARGIN (in ``gd``'s requests)."""
+    for k, pair in enumerate(gm.collisionPairs):
+        if any(isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
+               for g in (pair.first, pair.second)):
+            gd.collisionRequests[k].security_margin = HULL_SECURITY_MARGIN
+
+
 def _neighbours(model: pin.Model, gm: pin.GeometryModel, pair: pin.CollisionPair) -> bool:
     """Whether a pair's bodies are kinematic neighbours (one joint apart, or siblings): a
     hand's fingers and its palm, say, whose hulls reach into each other's recesses as the
@@ -84,6 +99,7 @@ def convex_hull_model(model: pin.Model, exact: pin.GeometryModel, q_ref) -> Simp
             hulls += 1
     data = model.createData()
     hull_data = pin.GeometryData(gm)
+    apply_hull_margin(gm, hull_data)
     pin.computeCollisions(model, data, gm, hull_data, q_ref, False)
     touching = [k for k, r in enumerate(hull_data.collisionResults)
                 if r.isCollision() or _neighbours(model, gm, gm.collisionPairs[k])]

@@ -99,3 +99,32 @@ def test_every_mesh_vertex_lies_inside_its_hull(name):
         assert (mesh @ facets[:, :3].T + facets[:, 3]).max() <= 1e-9 * scale, go.name
         checked += 1
     assert checked == simplified_geometry(robot).hulls
+
+
+# A talos-stairs configuration (seed 1) with TALOS's torso and left upper arm 0.04-0.7 mm into
+# each other: coal's GJK on their hulls, without contacts, answered "apart" before the hull
+# security margin; verify (and the exact meshes) reject it.
+SHALLOW_TORSO_ARM = [
+    0.147980345275, 0.020843641605, 1.208756808695, -0.170030882656, 0.144769966635,
+    0.089648719103, 0.970615404198, -0.089103766781, 0.50513279798, -0.457826466846,
+    0.000291909668, 0.167169511548, -0.146850781685, -0.15555058117, 0.289479577525,
+    -0.840786792395, 1.12066e-07, 0.576290551921, 0.077287497536, 0.850584778745,
+    -0.154633194874, -1.570710961392, 2.535817987424, -0.901735236339, -1.210000701081,
+    2.479674671435, -0.339682891554, 0.698070308328, -0.775597885395, 1.472476690416,
+    -2.497671594523, 1.007331315851, -0.824510663396, 0.055649328251, 1.318639727982,
+    -0.698083477463, -1.011961410788, -0.092735834527, -0.011019923559]
+
+
+def test_a_shallow_self_penetration_is_caught_with_hulls_as_with_meshes():
+    from robots import load_scenario
+    from robots.collision import stance_features
+
+    sc = load_scenario("talos-stairs")
+    robot = sc.robot()
+    q = np.array(SHALLOW_TORSO_ARM)
+    q[3:7] /= np.linalg.norm(q[3:7])
+    features = stance_features(sc.terrain, {"left_foot": 86, "left_hand": 233,
+                                            "right_foot": 110, "right_hand": 234})
+    exact = CollisionChecker(robot, sc.terrain, simplified=False)
+    assert ("torso_2_link_0", "arm_left_2_link_0") in exact.colliding_pairs(q, features)
+    assert CollisionChecker(robot, sc.terrain).in_collision(q, features)
