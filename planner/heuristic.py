@@ -16,14 +16,24 @@ from robots import Goal, Robot, Terrain
 
 Contacts = dict[str, int]
 
-ADVANCE_PER_REACH: float = 1.0 / 8.0
-"""CM progress one stance change typically makes, as a fraction (dimensionless) of the robot's
-median limb reach (hip to foot): 5.4 cm for the climber, 10 cm for HyQ and TALOS's legs."""
+STEP_PER_REACH: float = 0.5
+"""A limb's typical step, as a fraction (dimensionless) of its reach (hip to foot)."""
 
 
 def typical_advance(robot: Robot) -> float:
-    """CM progress (m) one stance change typically makes: ADVANCE_PER_REACH × median reach."""
-    return ADVANCE_PER_REACH * float(np.median(list(robot.limb_reach.values())))
+    """CM progress (m) one stance change typically makes.
+
+    In a gait cycle every limb is lifted and placed once (2 stance changes per limb) and the
+    CM moves one step, STEP_PER_REACH × the median reach: the advance per stance change is
+    that step over 2 × the number of limbs (2.7 cm for the climber, 5 cm for HyQ).
+
+    A larger estimate makes h too small and the search close to breadth-first: with 1/8 of
+    the reach (twice this for four limbs) Solo-12 on level ground expanded 400–650 stances for
+    a 40-change plan and found 1 of 3 seeds in 60 s; with this, 3 of 3 (seeds 1–3), 43–97
+    expansions (docs/NOTES.md).
+    """
+    reach = float(np.median(list(robot.limb_reach.values())))
+    return STEP_PER_REACH * reach / (2 * len(robot.limbs))
 
 
 STANCE_WEIGHT: float = 0.5

@@ -26,6 +26,7 @@ import numpy as np
 from robots import StanceKinematics
 
 from .plan import configuration_distance
+from .profile import Stage
 from .validity import StanceValidity
 
 log = logging.getLogger(__name__)
@@ -127,7 +128,9 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
     start = time.perf_counter()
     checks0 = validity.stats.checks
     robot = kin.robot
-    direct = _interpolate_on_manifold(kin, x_start, x_goal, resolution)
+    profile = validity.profile
+    with Stage(profile, "projection"):
+        direct = _interpolate_on_manifold(kin, x_start, x_goal, resolution)
     if direct is not None and all(validity(x) for x in direct):
         return OneStepResult([x_start, *direct], time.perf_counter() - start,
                              validity.stats.checks - checks0)
@@ -136,66 +139,71 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                              validity.stats.checks - checks0, "direct path blocked")
     if planner not in PLANNERS:
         raise ValueError(f"unknown planner {planner!r}; available: {', '.join(PLANNERS)}")
-    ob, og, _ = _ompl()
-    n = robot.n_coordinates
+    with Stage(profile, "ompl"):
+        ob, og, _ = _ompl()
+        n = robot.n_coordinates
 
-    class Closure(ob.Constraint):  # type: ignore[name-defined]
-        def __init__(self) -> None:
-            super().__init__(n, kin.codimension, CONSTRAINT_TOLERANCE)
+        class Closure(ob.Constraint):  # type: ignore[name-defined]
+            def __init__(self) -> None:
+                super().__init__(n, kin.codimension, CONSTRAINT_TOLERANCE)
 
-        def function(self, x, out) -> None:
-            out[:] = kin.residual(np.asarray(x))
+            def function(self, x, out) -> None:
+                with Stage(profile, "ompl_closure"):
+                    out[:] = kin.residual(np.asarray(x))
 
-        def jacobian(self, x, out) -> None:
-            out[:] = kin.jacobian(np.asarray(x))
+            def jacobian(self, x, out) -> None:
+                with Stage(profile, "ompl_closure"):
+                    out[:] = kin.jacobian(np.asarray(x))
 
-    space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    centre = 0.5 * (x_start[:3] + x_goal[:3])
-    for i in range(3):
-        bounds.setLow(i, float(centre[i] - base_range))
-        bounds.setHigh(i, float(centre[i] + base_range))
-    for i in range(3, 6):
-        bounds.setLow(i, -math.pi)
-        bounds.setHigh(i, math.pi)
-    for i in range(6, n):
-        bounds.setLow(i, float(robot.lower[i - 6]))
-        bounds.setHigh(i, float(robot.upper[i - 6]))
-    space.setBounds(bounds)
-    constraint = Closure()
-    atlas = manifold == "atlas"
-    css = ob.AtlasStateSpace(space, constraint) if atlas else ob.ProjectedStateSpace(
-        space, constraint)
-    csi = ob.ConstrainedSpaceInformation(css)
-    ss = og.SimpleSetup(csi)
-    idx = list(range(n))
+        space = ob.RealVectorStateSpace(n)
+        bounds = ob.RealVectorBounds(n)
+        centre = 0.5 * (x_start[:3] + x_goal[:3])
+        for i in range(3):
+            bounds.setLow(i, float(centre[i] - base_range))
+            bounds.setHigh(i, float(centre[i] + base_range))
+        for i in range(3, 6):
+            bounds.setLow(i, -math.pi)
+            bounds.setHigh(i, math.pi)
+        for i in range(6, n):
+            bounds.setLow(i, float(robot.lower[i - 6]))
+            bounds.setHigh(i, float(robot.upper[i - 6]))
+        space.setBounds(bounds)
+        constraint = Closure()
+        atlas = manifold == "atlas"
+        css = ob.AtlasStateSpace(space, constraint) if atlas else ob.ProjectedStateSpace(
+            space, constraint)
+        csi = ob.ConstrainedSpaceInformation(css)
+        ss = og.SimpleSetup(csi)
+        idx = list(range(n))
 
-    def valid(state) -> bool:
-        return bool(validity(np.array([state[i] for i in idx])))
+        def valid(state) -> bool:
+            return bool(validity(np.array([state[i] for i in idx])))
 
-    ss.setStateValidityChecker(valid)
-    s = css.allocState()
-    s.copy([float(v) for v in x_start])
-    g = css.allocState()
-    g.copy([float(v) for v in x_goal])
-    if atlas:
-        css.anchorChart(s)
-        css.anchorChart(g)
-    ss.setStartAndGoalStates(s, g)
-    ss.setPlanner(getattr(og, planner)(csi))
-    ss.setup()
-    remaining = max(0.05, time_limit - (time.perf_counter() - start))
-    solved = ss.solve(remaining)
-    if not (solved and ss.haveExactSolutionPath()):
-        return OneStepResult(None, time.perf_counter() - start,
-                             validity.stats.checks - checks0, "no path in time")
-    path = og.PathGeometric(ss.getSolutionPath())
-    ss.simplifySolution(min(0.5, remaining))
-    path = og.PathGeometric(ss.getSolutionPath())
-    states = [np.array([path.getState(k)[i] for i in idx]) for k in range(path.getStateCount())]
-    states[0], states[-1] = np.asarray(x_start, dtype=float), np.asarray(x_goal, dtype=float)
-    dense = densify(kin, states, resolution)
-    if dense is None or not all(validity(x) for x in dense[1:-1]):
-        return OneStepResult(None, time.perf_counter() - start,
-                             validity.stats.checks - checks0, "path failed re-checking")
-    return OneStepResult(dense, time.perf_counter() - start, validity.stats.checks - checks0)
+        ss.setStateValidityChecker(valid)
+        s = css.allocState()
+        s.copy([float(v) for v in x_start])
+        g = css.allocState()
+        g.copy([float(v) for v in x_goal])
+        if atlas:
+            css.anchorChart(s)
+            css.anchorChart(g)
+        ss.setStartAndGoalStates(s, g)
+        ss.setPlanner(getattr(og, planner)(csi))
+        ss.setup()
+        remaining = max(0.05, time_limit - (time.perf_counter() - start))
+        solved = ss.solve(remaining)
+        if not (solved and ss.haveExactSolutionPath()):
+            return OneStepResult(None, time.perf_counter() - start,
+                                 validity.stats.checks - checks0, "no path in time")
+        path = og.PathGeometric(ss.getSolutionPath())
+        ss.simplifySolution(min(0.5, remaining))
+        path = og.PathGeometric(ss.getSolutionPath())
+        states = [np.array([path.getState(k)[i] for i in idx])
+                  for k in range(path.getStateCount())]
+        states[0], states[-1] = np.asarray(x_start, dtype=float), np.asarray(x_goal, dtype=float)
+        with Stage(profile, "projection"):
+            dense = densify(kin, states, resolution)
+        if dense is None or not all(validity(x) for x in dense[1:-1]):
+            return OneStepResult(None, time.perf_counter() - start,
+                                 validity.stats.checks - checks0, "path failed re-checking")
+        return OneStepResult(dense, time.perf_counter() - start, validity.stats.checks - checks0)

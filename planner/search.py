@@ -39,6 +39,7 @@ from .heuristic import GoalHeuristic
 from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
 from .plan import Plan
 from .plan_assembly import assemble_plan
+from .profile import Stage, StageProfile
 from .transitions import TransitionSampling
 from .validity import StanceValidity, ValidityStats, stance_key
 
@@ -97,6 +98,10 @@ class SearchStats:
     swing_waypoint_paths: int = 0
     goal_approaches: int = 0
     """Plans ended by a move of the CM into the goal within the last stance."""
+    lazy_edges_planned: int = 0
+    """Children whose one-step paths were planned (when first popped: lazy edges)."""
+    lazy_edges_failed: int = 0
+    """... and those whose paths could not be planned (the child is dropped)."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -117,6 +122,8 @@ class _Node:
     g: int
     parent: _Node | None
     steps: list[tuple[Contacts, list[np.ndarray]]]  # steps from the parent to here
+    pending: Callable[[], list[tuple[Contacts, list[np.ndarray]]] | None] | None = None
+    """Plans the steps from the parent (lazy edges: run when the node is first popped)."""
 
 
 @dataclass
@@ -149,6 +156,7 @@ class StancePlanner(TransitionSampling):
         self.checker = CollisionChecker(self.robot, self.terrain)
         self.validity_stats = ValidityStats()
         self.stats = SearchStats()
+        self.profile = StageProfile()
         self.rng = np.random.default_rng(self.settings.seed)
         self.progress = progress or (lambda message: None)
         self._kin: dict[tuple, StanceKinematics] = {}
@@ -179,7 +187,7 @@ class StancePlanner(TransitionSampling):
             self._validity[key] = StanceValidity(
                 self.robot, self.terrain, contacts, self.equilibrium_stance(contacts),
                 self.backend, self.checker, self.validity_stats, self.settings.margin,
-                torque_limits=self.settings.torque_limits)
+                torque_limits=self.settings.torque_limits, profile=self.profile)
         return self._validity[key]
 
     def guide_cache(self, contacts: Contacts) -> TestSampleCache:
@@ -264,7 +272,9 @@ class StancePlanner(TransitionSampling):
         if len(region) < 3:
             return None
         kin, check = self.kinematics(node.contacts), self.validity(node.contacts)
-        res = project_to_manifold(kin, node.x, com_target=region.mean(axis=0), max_iterations=80)
+        with Stage(self.profile, "ik"):
+            res = project_to_manifold(kin, node.x, com_target=region.mean(axis=0),
+                                      max_iterations=80)
         if not (res.success and goal.reached_by_cm(kin.com(res.x)) and check(res.x)):
             return None
         path = self._one_step(node.contacts, node.x, res.x, deadline)
@@ -333,14 +343,14 @@ class StancePlanner(TransitionSampling):
                 if t1 is None:
                     self.stats.transitions_failed += 1
                     continue
-                path_a: list[np.ndarray] | None = None
+                shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
                 for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts):
                     key = (stance_key(node.contacts), limb, hold)
                     if key in self._failed:
                         self.stats.transitions_memoized += 1
                         continue
-                    if time.perf_counter() > deadline:
-                        break
+                    if time.perf_counter() > deadline or shared.get("a", t1) is None:
+                        break  # out of time, or a sibling found t1 out of the robot's reach
                     self.stats.transitions_tried += 1
                     new = dict(rest)
                     new[limb] = hold
@@ -351,20 +361,9 @@ class StancePlanner(TransitionSampling):
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
                         continue
-                    if path_a is None:
-                        path_a = [node.x, t1] if t1 is node.x else self._one_step(
-                            node.contacts, node.x, t1, deadline)
-                        if path_a is None:
-                            self.stats.transitions_failed += 1
-                            break
-                    with self.validity(rest).swinging(limb, [old_hold, hold]):
-                        path_b = self._swing(rest, limb, old_hold, hold, t1, t2, deadline)
-                    if path_b is None:
-                        self._failed.add(key)
-                        self.stats.transitions_failed += 1
-                        continue
-                    yield _Node(new, t2, node.g + 2, node,
-                                [(dict(node.contacts), path_a), (rest, path_b)])
+                    yield _Node(new, t2, node.g + 2, node, [],
+                                self._removal_edge(node, limb, old_hold, hold, t1, t2, shared,
+                                                   deadline))
             else:
                 for hold in self._ordered_holds(q, limb, node.contacts):
                     key = (stance_key(node.contacts), limb, hold)
@@ -377,13 +376,74 @@ class StancePlanner(TransitionSampling):
                         t2 = self._sample(self.kinematics(new), node.x,
                                           self.validity(node.contacts), node.contacts,
                                           keep_cm=True)
-                        path = None if t2 is None else self._swing(
-                            node.contacts, limb, None, hold, node.x, t2, deadline)
-                    if t2 is None or path is None:
+                    if t2 is None:
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
                         continue
-                    yield _Node(new, t2, node.g + 1, node, [(dict(node.contacts), path)])
+                    yield _Node(new, t2, node.g + 1, node, [],
+                                self._placement_edge(node, limb, hold, t2, deadline))
+
+    # ------------------------------------------------------------------ lazy edges
+    # A child's transition configurations are sampled when it is generated, but the one-step
+    # paths that join them to its parent are planned only when the search pops the child
+    # (:meth:`_resolve`): most generated children are never expanded, and one-step planning
+    # is most of the planning time (the report's stage profile). An edge that fails then is
+    # dropped and its transition remembered as failed.
+    def _removal_edge(self, node: _Node, limb: str, old_hold: int, hold: int,
+                      t1: np.ndarray, t2: np.ndarray,
+                      shared: dict[str, list[np.ndarray] | None], deadline: float
+                      ) -> Callable[[], list[tuple[Contacts, list[np.ndarray]]] | None]:
+        """The steps of a limb's move from ``old_hold`` to ``hold``: node → t1 in the node's
+        stance (``shared`` among the siblings that lift the limb at the same t1), then t1 → t2
+        with the limb swinging."""
+        rest = {k: v for k, v in node.contacts.items() if k != limb}
+        key = (stance_key(node.contacts), limb, hold)
+
+        def plan() -> list[tuple[Contacts, list[np.ndarray]]] | None:
+            if "a" not in shared:
+                shared["a"] = [node.x, t1] if t1 is node.x else self._one_step(
+                    node.contacts, node.x, t1, deadline)
+            path_a = shared["a"]
+            if path_a is None:
+                return None
+            with self.validity(rest).swinging(limb, [old_hold, hold]):
+                path_b = self._swing(rest, limb, old_hold, hold, t1, t2, deadline)
+            if path_b is None:
+                self._failed.add(key)
+                return None
+            return [(dict(node.contacts), path_a), (rest, path_b)]
+
+        return plan
+
+    def _placement_edge(self, node: _Node, limb: str, hold: int, t2: np.ndarray,
+                        deadline: float
+                        ) -> Callable[[], list[tuple[Contacts, list[np.ndarray]]] | None]:
+        """The step that puts a free ``limb`` on ``hold``: node → t2, the limb swinging."""
+        key = (stance_key(node.contacts), limb, hold)
+
+        def plan() -> list[tuple[Contacts, list[np.ndarray]]] | None:
+            with self.validity(node.contacts).swinging(limb, [hold]):
+                path = self._swing(node.contacts, limb, None, hold, node.x, t2, deadline)
+            if path is None:
+                self._failed.add(key)
+                return None
+            return [(dict(node.contacts), path)]
+
+        return plan
+
+    def _resolve(self, node: _Node) -> bool:
+        """Plan ``node``'s pending edge from its parent; whether it has its steps."""
+        if node.pending is None:
+            return True
+        pending, node.pending = node.pending, None
+        steps = pending()
+        if steps is None:
+            self.stats.transitions_failed += 1
+            self.stats.lazy_edges_failed += 1
+            return False
+        node.steps = steps
+        self.stats.lazy_edges_planned += 1
+        return True
 
     # ------------------------------------------------------------------ search
     def solve(self, q_start: np.ndarray | None = None) -> PlanResult:
@@ -424,7 +484,7 @@ class StancePlanner(TransitionSampling):
             node = entry.node
             if id(node) not in generators:
                 key = stance_key(node.contacts)
-                if key in closed:
+                if key in closed or not self._resolve(node):
                     continue
                 closed.add(key)
                 if self._goal_reached(node):
@@ -446,7 +506,9 @@ class StancePlanner(TransitionSampling):
             if self._h(child) < self._h(best):
                 best = child
             if self._goal_reached(child):
-                return self._result(child, started, "goal reached")
+                if self._resolve(child):
+                    return self._result(child, started, "goal reached")
+                continue
             heapq.heappush(frontier, _Entry(self._f(child), next(counter), child))
         return self._result(None, started, "time limit reached", best)
 
@@ -462,6 +524,8 @@ class StancePlanner(TransitionSampling):
                 best: _Node | None = None) -> PlanResult:
         self.stats.time_total = time.perf_counter() - started
         stats = {"search": self.stats.to_dict(), "validity": self.validity_stats.to_dict(),
+                 # Exclusive seconds per stage (planner.profile); they sum to time_total.
+                 "profile": self.profile.to_dict(self.stats.time_total),
                  "equilibrium": self.backend.stats.to_dict(),
                  # The TEST-SAMPLE caches that guide transition sampling, when the validity
                  # checker asks another backend: their work is not the backend's.

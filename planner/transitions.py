@@ -31,6 +31,7 @@ from robots import (
     sample_on_manifold,
 )
 
+from .profile import Stage
 from .validity import StanceValidity
 
 if TYPE_CHECKING:
@@ -120,6 +121,8 @@ class TransitionSampling:
         Guided first (CM targets inside the region of ``cm_contacts``), then random.
         """
         t0 = time.perf_counter()
+        profile = check.profile
+        profile.enter("sampling")
         try:
             near = kin.com(x_from)[:2]
             targets = [near] if keep_cm else []
@@ -127,20 +130,23 @@ class TransitionSampling:
                 targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
             for target in targets:
                 self.stats.guided_samples += 1
-                res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
-                              posture_gain=0.05, max_iterations=80)
+                with Stage(profile, "ik"):
+                    res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
+                                              posture_gain=0.05, max_iterations=80)
                 if res.success and check(res.x):
                     self.stats.guided_successes += 1
                     return res.x
             for _ in range(self.settings.random_samples):
                 self.stats.random_samples += 1
-                res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
-                                         rotation_spread=0.1, attempts=3)
+                with Stage(profile, "projection"):
+                    res = sample_on_manifold(kin, self.rng, x_from, base_spread=0.03,
+                                             rotation_spread=0.1, attempts=3)
                 if res.success and check(res.x):
                     self.stats.random_successes += 1
                     return res.x
             return None
         finally:
+            profile.exit()
             self.stats.time_sampling += time.perf_counter() - t0
 
     def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray,
@@ -156,8 +162,13 @@ class TransitionSampling:
         virtual = Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
                        h.friction, yaw=h.yaw, name="lifted")
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
-        kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
-        res = project_to_manifold(kin, x, posture=x, posture_gain=0.05, max_iterations=80)
-        if not res.success or not self.validity(contacts)(res.x):
-            return None
-        return res.x
+        check = self.validity(contacts)
+        with Stage(check.profile, "sampling"):
+            kin = StanceKinematics(self.robot, terrain,
+                                   {**contacts, limb: len(self.terrain.holds)})
+            with Stage(check.profile, "projection"):
+                res = project_to_manifold(kin, x, posture=x, posture_gain=0.05,
+                                          max_iterations=80)
+            if not res.success or not check(res.x):
+                return None
+            return res.x

@@ -29,6 +29,7 @@ from robots.physical_rules import LIMIT_TOLERANCE
 from robots.torques import TorqueEquilibrium, TorqueLimits, joint_torque_limits
 
 from .equilibrium_backends import EquilibriumBackend
+from .profile import StageProfile
 
 
 @dataclass
@@ -47,8 +48,14 @@ class ValidityStats:
     """Seconds spent in :meth:`StanceValidity.valid_q` (all stages)."""
     torque_time: float = 0.0
     """Seconds of that spent in the torque SOCPs."""
+    time_limits: float = 0.0
+    """Seconds of ``time`` spent on joint limits."""
+    time_equilibrium: float = 0.0
+    """Seconds of ``time`` spent computing the CM and asking the equilibrium backend."""
+    time_collisions: float = 0.0
+    """Seconds of ``time`` spent in the collision checker."""
 
-    def to_dict(self) -> dict[str, int]:
+    def to_dict(self) -> dict[str, float]:
         """Plain-data form."""
         return dict(self.__dict__)
 
@@ -71,12 +78,13 @@ class StanceValidity:
         margin: the CM's required distance (m) inside the support region.
         torque_limits: whether the motors must hold each configuration (rule 7).
         limits: the torque limits (default: :func:`robots.torques.joint_torque_limits`).
+        profile: the search's stage profile (checks are charged to ``validity``).
     """
 
     def __init__(self, robot: Robot, terrain: Terrain, contacts: dict[str, int], stance: Stance,
                  backend: EquilibriumBackend, checker: CollisionChecker, stats: ValidityStats,
                  margin: float = 0.0, torque_limits: bool = False,
-                 limits: TorqueLimits | None = None):
+                 limits: TorqueLimits | None = None, profile: StageProfile | None = None):
         self.robot = robot
         self.terrain = terrain
         self.contacts = dict(contacts)
@@ -95,6 +103,7 @@ class StanceValidity:
         self.limits = (limits if limits is not None or not torque_limits
                        else joint_torque_limits(robot))
         self._torques: TorqueEquilibrium | None = None
+        self.profile = profile if profile is not None else StageProfile()
 
     @property
     def torques(self) -> TorqueEquilibrium:
@@ -123,31 +132,42 @@ class StanceValidity:
         stance manifold)."""
         stats = self.stats
         stats.checks += 1
+        self.profile.enter("validity")
         t0 = perf_counter()
         try:
             j = q[7:]
-            if (j < self._lower).any() or (j > self._upper).any():
+            out = (j < self._lower).any() or (j > self._upper).any()
+            t = perf_counter()
+            stats.time_limits += t - t0
+            if out:
                 stats.limit_failures += 1
                 return False
             com = pin.centerOfMass(self._model, self._data, q, False)
-            if not self.backend.contains(self.key, self.stance, (float(com[0]), float(com[1])),
-                                         self.margin):
+            inside = self.backend.contains(self.key, self.stance,
+                                           (float(com[0]), float(com[1])), self.margin)
+            t1 = perf_counter()
+            stats.time_equilibrium += t1 - t
+            if not inside:
                 stats.equilibrium_failures += 1
                 return False
-            if self.checker.in_collision(q, self.features):
+            collides = self.checker.in_collision(q, self.features)
+            t = perf_counter()
+            stats.time_collisions += t - t1
+            if collides:
                 stats.collision_failures += 1
                 return False
             if self.torque_limits:
-                t1 = perf_counter()
                 held = self.torques.solve(q).feasible
+                t1 = perf_counter()
                 stats.torque_checks += 1
-                stats.torque_time += perf_counter() - t1
+                stats.torque_time += t1 - t
                 if not held:
                     stats.torque_failures += 1
                     return False
             return True
         finally:
             stats.time += perf_counter() - t0
+            self.profile.exit()
 
     def __call__(self, x: np.ndarray) -> bool:
         """Validity at planner coordinates x."""

@@ -30,7 +30,12 @@ TASK_COLUMNS = ("key", "scenario", "seed", "equilibrium", "planner", "time_limit
                 "cm_queries", "socps", "hits", "equilibrium_time_s", "socps_per_query",
                 "hit_rate", "stance_changes", "configurations", "verified",
                 "not_in_equilibrium", "collisions", "verify_time_s", "plan_path",
-                "code_version", "host", "worker", "run_id", "finished_at")
+                "code_version", "host", "worker", "run_id", "finished_at", "profile")
+PROFILE_STAGES = ("sampling", "ik", "projection", "ompl_closure", "ompl", "validity_limits",
+                  "validity_equilibrium", "validity_collisions", "validity_torques",
+                  "validity_other", "search")
+"""The stages of a task's ``profile`` (:func:`experiments.batch.task.stage_profile`), in the
+report's order."""
 
 
 def _order(value: str, order: tuple[str, ...]) -> tuple[int, str]:
@@ -109,6 +114,67 @@ def summarise(rows: list[dict[str, Any]], *, per_scenario: bool = True
             "verify_fail_fraction": failing / len(checked) if checked else None,
         })
     return out
+
+
+def _stage_seconds(row: dict[str, Any]) -> dict[str, float]:
+    try:
+        data = json.loads(row.get("profile") or "{}")
+    except ValueError:
+        return {}
+    return {k: float(data.get(k, 0.0)) for k in PROFILE_STAGES} if data else {}
+
+
+def stage_profile_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Where planning time goes, per scenario × backend: each stage's share of the planning
+    time of the tasks that ran (pooled over their seeds), and the seconds per task."""
+    groups: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for r in rows:
+        if r["status"] not in ("found", "not_found"):
+            continue
+        stages = _stage_seconds(r)
+        if stages:
+            groups.setdefault((r["scenario"], r["equilibrium"]), []).append(stages)
+    out = []
+    for (scen, backend), profiles in sorted(groups.items(),
+                                            key=lambda kv: (kv[0][0],
+                                                            _order(kv[0][1], BACKEND_ORDER))):
+        total = sum(sum(p.values()) for p in profiles)
+        row: dict[str, Any] = {"scenario": scen, "equilibrium": backend, "tasks": len(profiles),
+                               "seconds_per_task": total / len(profiles)}
+        for k in PROFILE_STAGES:
+            row[k] = sum(p[k] for p in profiles) / total if total > 0 else None
+        out.append(row)
+    return out
+
+
+def _profile_plot(profile: list[dict[str, Any]], out: Path) -> Path | None:
+    if not profile:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [r["scenario"] if len({x["equilibrium"] for x in profile}) == 1
+              else f"{r['scenario']} ({r['equilibrium']})" for r in profile]
+    fig, ax = plt.subplots(figsize=(9.0, 0.8 + 0.32 * len(profile)))
+    left = np.zeros(len(profile))
+    colours = plt.get_cmap("tab10")
+    for i, k in enumerate(PROFILE_STAGES):
+        share = np.array([r[k] or 0.0 for r in profile])
+        ax.barh(range(len(profile)), share, left=left, color=colours(i), label=k)
+        left += share
+    ax.set_yticks(range(len(profile)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlim(0.0, 1.0)
+    ax.set_xlabel("share of planning time")
+    ax.legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.08 - 1.2
+                                                                        / len(profile)))
+    fig.tight_layout()
+    p = out / "stage_profile.png"
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return p
 
 
 MD_COLUMNS = ("scenario", "equilibrium", "planner", "time_limit", "settings", "tasks",
@@ -314,6 +380,16 @@ def _write(rows: list[dict[str, Any]], keys: list[str] | None, chosen: dict[str,
     md_pooled = markdown_table(pooled)
     (dest / "summary_by_backend.md").write_text(md_pooled)
     plots = _plots(rows, dest)
+    profile = stage_profile_summary(rows)
+    md_profile = ""
+    if profile:
+        write_csv(dest / "stage_profile.csv", profile)
+        md_profile = table_markdown(profile, ["scenario", "equilibrium", "tasks",
+                                              "seconds_per_task", *PROFILE_STAGES])
+        (dest / "stage_profile.md").write_text(md_profile)
+        plot = _profile_plot(profile, dest)
+        if plot is not None:
+            plots.append(plot)
     expected = len(keys) if keys is not None else len(rows)
     versions = sorted({r["code_version"] for r in rows if r["code_version"]})
     title = chosen["batch_name"] if chosen else folder.name
@@ -326,6 +402,14 @@ def _write(rows: list[dict[str, Any]], keys: list[str] | None, chosen: dict[str,
              "cache hit rate (queries answered without an SOCP) over the tasks that ran; "
              "verify fail fraction: found plans that `stanceplan verify` rejects.", "",
              "## Per scenario", "", md, "## Per backend (scenarios pooled)", "", md_pooled]
+    if md_profile:
+        lines += ["## Where the time goes", "",
+                  "Share of planning time per stage (exclusive: a validity check inside OMPL "
+                  "counts as validity), pooled over each group's tasks: transition sampling, "
+                  "inverse kinematics with a CM target, projections onto the stance manifold, "
+                  "the closure function and Jacobian OMPL calls, OMPL, validity checks (joint limits, equilibrium, "
+                  "collisions, torques, their overhead) and the search itself.", "",
+                  md_profile]
     lines += [f"![{p.stem}]({p.name})" for p in plots]
     bad = [r for r in rows if r["status"] in ("error", "timeout")]
     if bad:

@@ -35,7 +35,7 @@ STORE_FILE = "results.sqlite"
 PLANS_DIR = "plans"
 LOCK_FILE = ".lock"
 APPLICATION_ID = 0x53504C4E  # "SPLN"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 _HEADER = b"SQLite format 3\x00"
 
 COLUMNS: dict[str, str] = {
@@ -50,9 +50,14 @@ COLUMNS: dict[str, str] = {
     "transitions_tried": "INTEGER", "one_step_time_s": "REAL", "stance_changes": "INTEGER",
     "configurations": "INTEGER", "plan_path": "TEXT", "verified": "INTEGER",
     "not_in_equilibrium": "INTEGER", "collisions": "INTEGER", "verify_time_s": "REAL",
-    "host": "TEXT", "worker": "TEXT", "finished_at": "REAL",
+    "host": "TEXT", "worker": "TEXT", "finished_at": "REAL", "profile": "TEXT",
 }
-"""One row per task: parameters, outcome, timings (s), counts, plan file (relative path)."""
+"""One row per task: parameters, outcome, timings (s), counts, plan file (relative path),
+``profile``: JSON of the search's seconds per stage (:mod:`planner.profile`)."""
+
+ADDED_COLUMNS: dict[str, int] = {"profile": 2}
+"""Columns added after schema 1, with the schema that added them: a store of an older schema
+gets them (NULL in its old rows) when a writer opens it; a reader sees them as None."""
 
 _RUN_COLUMNS = ("run_id INTEGER PRIMARY KEY AUTOINCREMENT, started_at REAL, finished_at REAL, "
                 "batch_path TEXT, batch_name TEXT, batch_text TEXT, code_version TEXT, "
@@ -88,6 +93,7 @@ class ResultsStore:
         self.plans = self.folder / PLANS_DIR
         self.repairs: list[str] = []
         self._lock_fd: int | None = None
+        self._absent: set[str] = set()
         if writer:
             try:
                 self.folder.mkdir(parents=True, exist_ok=True)
@@ -167,8 +173,18 @@ class ResultsStore:
             if not {"tasks", "runs"} <= tables:
                 raise sqlite3.DatabaseError("tables 'tasks' and 'runs' missing")
             cols = {r[1] for r in db.execute("PRAGMA table_info(tasks)")}
-            if set(COLUMNS) - cols:
-                raise sqlite3.DatabaseError(f"columns missing: {sorted(set(COLUMNS) - cols)}")
+            missing = set(COLUMNS) - cols
+            added = {c for c in missing if ADDED_COLUMNS.get(c, 0) > schema}
+            if missing - added:
+                raise sqlite3.DatabaseError(f"columns missing: {sorted(missing - added)}")
+            if added and writer:
+                db.execute("BEGIN IMMEDIATE")
+                for c in sorted(added):
+                    db.execute(f"ALTER TABLE tasks ADD COLUMN {c} {COLUMNS[c]}")
+                db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+                db.execute("COMMIT")
+            elif added:
+                self._absent = added
         if writer:
             db.execute("PRAGMA journal_mode = WAL")
             db.execute("PRAGMA synchronous = FULL")
@@ -275,6 +291,9 @@ class ResultsStore:
     def rows(self, keys: Iterable[str] | None = None) -> list[dict[str, Any]]:
         """Stored task rows (all, or those of ``keys``), in insertion order."""
         rows = [dict(r) for r in self.db.execute("SELECT * FROM tasks ORDER BY rowid")]
+        for r in rows:
+            for c in self._absent:
+                r[c] = None
         if keys is not None:
             wanted = set(keys)
             rows = [r for r in rows if r["key"] in wanted]

@@ -134,7 +134,25 @@ def _counts(stats: dict[str, Any], backend: str) -> dict[str, Any]:
         "nodes_expanded": int(search["nodes_expanded"]),
         "transitions_tried": int(search["transitions_tried"]),
         "one_step_time_s": float(search["time_one_step"]),
+        "profile": json.dumps(stage_profile(stats), sort_keys=True),
     }
+
+
+def stage_profile(stats: dict[str, Any]) -> dict[str, float]:
+    """Seconds per planning stage of a search's ``stats`` (:mod:`planner.profile`), validity
+    split into joint limits, equilibrium, collisions and torques (``validity_other``: the
+    checks' own overhead); {} for a search that recorded no profile."""
+    stages = dict(stats.get("profile") or {})
+    if not stages:
+        return {}
+    v = stats["validity"]
+    validity = float(stages.pop("validity", 0.0))
+    parts = {"validity_limits": float(v.get("time_limits", 0.0)),
+             "validity_equilibrium": float(v.get("time_equilibrium", 0.0)),
+             "validity_collisions": float(v.get("time_collisions", 0.0)),
+             "validity_torques": float(v.get("torque_time", 0.0))}
+    parts["validity_other"] = max(0.0, validity - sum(parts.values()))
+    return {**{k: float(t) for k, t in stages.items()}, **parts}
 
 
 def run_task(data: dict[str, Any]) -> dict[str, Any]:

@@ -17,10 +17,11 @@ def walk():
     return sc, q
 
 
-def test_the_unit_is_an_eighth_of_the_median_reach(walk):
+def test_the_unit_is_a_step_over_two_changes_per_limb(walk):
     sc, _ = walk
     robot = sc.robot()
-    assert typical_advance(robot) == pytest.approx(np.median(list(robot.limb_reach.values())) / 8)
+    assert typical_advance(robot) == pytest.approx(
+        0.5 * np.median(list(robot.limb_reach.values())) / (2 * len(robot.limbs)))
 
 
 def test_a_step_towards_the_goal_counts_before_the_cm_follows(walk):
