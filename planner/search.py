@@ -124,6 +124,8 @@ class _Node:
     steps: list[tuple[Contacts, list[np.ndarray]]]  # steps from the parent to here
     pending: Callable[[], list[tuple[Contacts, list[np.ndarray]]] | None] | None = None
     """Plans the steps from the parent (lazy edges: run when the node is first popped)."""
+    failed: bool = False
+    """Its pending edge could not be planned."""
 
 
 @dataclass
@@ -434,10 +436,11 @@ class StancePlanner(TransitionSampling):
     def _resolve(self, node: _Node) -> bool:
         """Plan ``node``'s pending edge from its parent; whether it has its steps."""
         if node.pending is None:
-            return True
+            return not node.failed
         pending, node.pending = node.pending, None
         steps = pending()
         if steps is None:
+            node.failed = True
             self.stats.transitions_failed += 1
             self.stats.lazy_edges_failed += 1
             return False

@@ -170,7 +170,6 @@ def _profile_plot(profile: list[dict[str, Any]], out: Path) -> Path | None:
     ax.set_xlabel("share of planning time")
     ax.legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.08 - 1.2
                                                                         / len(profile)))
-    fig.tight_layout()
     p = out / "stage_profile.png"
     fig.savefig(p, dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -407,8 +406,9 @@ def _write(rows: list[dict[str, Any]], keys: list[str] | None, chosen: dict[str,
                   "Share of planning time per stage (exclusive: a validity check inside OMPL "
                   "counts as validity), pooled over each group's tasks: transition sampling, "
                   "inverse kinematics with a CM target, projections onto the stance manifold, "
-                  "the closure function and Jacobian OMPL calls, OMPL, validity checks (joint limits, equilibrium, "
-                  "collisions, torques, their overhead) and the search itself.", "",
+                  "the closure function and Jacobian OMPL calls, OMPL, validity checks "
+                  "(joint limits, equilibrium, collisions, torques, their overhead) and the "
+                  "search itself.", "",
                   md_profile]
     lines += [f"![{p.stem}]({p.name})" for p in plots]
     bad = [r for r in rows if r["status"] in ("error", "timeout")]

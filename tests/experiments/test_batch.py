@@ -15,7 +15,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from experiments.batch import BatchError, ResultsStore, StoreError, Task, load_batch, task_key
-from experiments.batch.report import summarise, write_report
+from experiments.batch.report import (
+    PROFILE_STAGES,
+    stage_profile_summary,
+    summarise,
+    write_report,
+)
+from experiments.batch.store import SCHEMA_VERSION
 from experiments.batch.task import code_version
 from robots import available_scenarios
 
@@ -446,3 +452,47 @@ def test_plan_quality_is_stance_changes_per_metre_of_hold_progress():
             {**base, "stance_changes": 5, "progress_m": 0.0}]  # no progress: not counted
     (row,) = summarise(rows)
     assert row["stance_changes_per_m_median"] == pytest.approx(25.0)
+
+
+def _profile(**seconds: float) -> str:
+    return json.dumps({k: seconds.get(k, 0.0) for k in PROFILE_STAGES})
+
+
+def test_stage_profile_shares_are_pooled_over_the_tasks_that_ran(tmp_path):
+    with ResultsStore(tmp_path) as store:
+        store.record(_task(1), _row("found", plan_json="{}", profile=_profile(
+            ompl=3.0, validity_collisions=1.0)), 1)
+        store.record(_task(2), _row("not_found", profile=_profile(ompl=1.0, ik=3.0)), 1)
+        store.record(_task(3), _row("error", profile=_profile(search=100.0)), 1)  # did not run
+        store.begin_run(batch_path="b", batch_name="p", batch_text="", code_version="c",
+                        executor="x", keys=[_task(s).key for s in (1, 2, 3)], skipped=0)
+    write_report(tmp_path)
+    out = tmp_path / "report"
+    with ResultsStore(tmp_path, writer=False) as store:
+        (row,) = stage_profile_summary(store.rows())
+    assert row["tasks"] == 2 and row["seconds_per_task"] == pytest.approx(4.0)
+    assert row["ompl"] == pytest.approx(0.5) and row["ik"] == pytest.approx(3 / 8)
+    assert row["validity_collisions"] == pytest.approx(1 / 8) and row["search"] == 0
+    assert sum(row[k] for k in PROFILE_STAGES) == pytest.approx(1.0)
+    assert "## Where the time goes" in (out / "report.md").read_text()
+    for name in ("stage_profile.csv", "stage_profile.md", "stage_profile.png"):
+        assert (out / name).stat().st_size > 0, name
+
+
+def test_a_schema_1_store_gains_the_profile_column(tmp_path):
+    with ResultsStore(tmp_path) as store:
+        store.record(_task(1), _row("not_found", profile=_profile(ompl=1.0)), 1)
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    db.execute("ALTER TABLE tasks DROP COLUMN profile")
+    db.execute("PRAGMA user_version = 1")
+    db.commit()
+    db.close()
+    with ResultsStore(tmp_path, writer=False) as store:  # a reader changes nothing
+        assert store.rows()[0]["profile"] is None
+    with ResultsStore(tmp_path) as store:  # a writer adds the column
+        store.record(_task(2), _row("not_found", profile=_profile(ik=2.0)), 1)
+        rows = store.rows()
+    assert rows[0]["profile"] is None and json.loads(rows[1]["profile"])["ik"] == 2.0
+    db = sqlite3.connect(tmp_path / "results.sqlite")
+    assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    db.close()

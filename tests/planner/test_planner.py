@@ -240,3 +240,21 @@ def test_a_short_search_runs_on_every_shipped_scenario(name):
     assert result.stats["search"]["nodes_expanded"] >= 1, result.message
     if result.found:
         assert verify_plan(result.plan).ok
+
+
+def test_a_lazy_edge_that_cannot_be_planned_drops_its_child():
+    from planner.search import _Node
+
+    scenario = load_scenario("hyq-slope")
+    planner = StancePlanner(scenario, PlannerSettings(time_limit=1.0, seed=1))
+    q0, _ = find_start_configuration(scenario, seed=1)
+    parent = _Node(dict(scenario.start_stance), planner.robot.to_x(q0), 0, None, [])
+    calls = []
+    failing = _Node(dict(scenario.start_stance), parent.x, 1, parent, [],
+                    lambda: calls.append(1))  # plans nothing: returns None
+    assert not planner._resolve(failing) and not planner._resolve(failing)  # planned once
+    assert calls == [1] and planner.stats.lazy_edges_failed == 1
+    steps = [(dict(scenario.start_stance), [parent.x, parent.x])]
+    ok = _Node(dict(scenario.start_stance), parent.x, 1, parent, [], lambda: steps)
+    assert planner._resolve(ok) and ok.steps == steps and ok.pending is None
+    assert planner.stats.lazy_edges_planned == 1
