@@ -14,6 +14,7 @@ The file is self-contained, so that anyone can check it with Pinocchio alone::
      "torque_limits": true, "joint_torque_limits": {"fl_knee": 5.0, ...},  # optional, N·m
      "package_dirs": [...], "srdf": "/abs/path.srdf",              # to rebuild the model
      "reference": "standing",                                      # optional SRDF posture
+     "reference_joints": {"knee": 0.6},                            # optional, rad or m
      "ignored_pairs": [["link_a_0", "link_b_0"], ...],             # planner's, informative
      "extra_frames": {"name": {"parent": "frame", "offset": [x, y, z]}},  # contact frames
      "resolution": 0.05, "stats": {...}}
@@ -23,7 +24,8 @@ Keys:
 * ``robot`` (name), ``urdf`` (absolute path; the model gets a free-flyer root joint),
   ``package_dirs`` (folders ``package://`` URIs resolve against), ``srdf`` (disabled collision
   pairs, reference postures; optional), ``reference`` (the SRDF posture at which self pairs in
-  contact are dropped; optional, default the SRDF's first posture).
+  contact are dropped; optional, default the neutral configuration) and ``reference_joints``
+  (joint values over it, from a robot file; optional).
 * ``mass`` (kg, the planner's; ``verify`` recomputes it from the URDF), ``gravity`` (m/s²,
   along −z).
 * ``holds``: ``position`` (m, world), ``normal`` (outward, normalised on use), ``friction``
@@ -273,6 +275,7 @@ class Plan:
     margin: float = 0.0
     start: list[dict[str, Any]] | None = None
     reference: str | None = None
+    reference_joints: dict[str, float] = field(default_factory=dict)
     torque_limits: bool = False
     joint_torque_limits: dict[str, float] = field(default_factory=dict)
 
@@ -308,6 +311,8 @@ class Plan:
             out["start"] = self.start
         if self.reference is not None:
             out["reference"] = self.reference
+        if self.reference_joints:
+            out["reference_joints"] = dict(self.reference_joints)
         if self.torque_limits:
             out["torque_limits"] = True
             out["joint_torque_limits"] = dict(self.joint_torque_limits)
@@ -374,6 +379,13 @@ class Plan:
             reference = data.get("reference")
             if reference is not None and not isinstance(reference, str):
                 raise PlanFileError("reference: an SRDF posture name", path=where)
+            reference_joints = data.get("reference_joints", {})
+            if not isinstance(reference_joints, dict) or not all(
+                    isinstance(k, str) and isinstance(v, (int, float))
+                    and not isinstance(v, bool) and math.isfinite(v)
+                    for k, v in reference_joints.items()):
+                raise PlanFileError("reference_joints: a table of joint name = value (rad, m)",
+                                    path=where)
             torque_limits, joint_limits = _torque_limits(data, where)
             return cls(robot=str(data["robot"]), urdf=str(data["urdf"]),
                        mass=float(data["mass"]), gravity=[float(g) for g in data["gravity"]],
@@ -385,7 +397,9 @@ class Plan:
                        extra_frames=dict(data.get("extra_frames", {})),
                        resolution=resolution,
                        stats=dict(data["stats"]), margin=margin, start=start,
-                       reference=reference, torque_limits=torque_limits,
+                       reference=reference,
+                       reference_joints={k: float(v) for k, v in reference_joints.items()},
+                       torque_limits=torque_limits,
                        joint_torque_limits=joint_limits)
         except PlanFileError:
             raise

@@ -63,5 +63,6 @@ def assemble_plan(robot: Robot, terrain: Terrain,
                       for name, (parent, offset) in robot.spec.extra_frames.items()},
         resolution=resolution, stats=stats, margin=margin,
         start=[{"limb": k, "hold": v} for k, v in sorted(start.items())],
-        reference=robot.spec.reference, torque_limits=torque_limits,
+        reference=robot.spec.reference, reference_joints=dict(robot.spec.reference_joints),
+        torque_limits=torque_limits,
         joint_torque_limits=joint_torque_limits(robot).as_dict() if torque_limits else {})

@@ -18,8 +18,11 @@ these tolerances; ``verify`` implements them with its own code on the exact geom
    Active features are those of the stance's contacts and, during a step, the feature of the
    limb that lifts off at its start (at its old hold) or touches down at its end (at its new
    hold). Anywhere else any depth beyond :data:`SURFACE_TOLERANCE` is a collision. Self
-   collisions are checked on every pair the URDF/SRDF does not disable (and pairs already in
-   contact at the SRDF's reference posture, which the model's meshes overlap by design).
+   collisions are checked on every pair the URDF/SRDF does not disable, except pairs already
+   in contact at the reference posture (the SRDF's, or the robot file's ``reference`` and
+   ``reference_joints``), which the model's meshes overlap by design, and, for a robot without
+   an SRDF, pairs of adjacent bodies (:func:`adjacent_bodies`: one joint apart, whose joint and
+   its limits keep them apart; the default of MoveIt's setup assistant).
 3. **Equilibrium with a margin.** The horizontal CM lies in the support region of the stance
    (eq. 6: every point contact, and every corner of every surface contact, a frictional point
    contact with the hold's normal and friction), at distance at least the plan's ``margin``
@@ -79,6 +82,13 @@ TORQUE_RATIO_TOLERANCE: float = 1e-4
 """Largest excess (dimensionless) of a joint's torque ratio |τ_j| / τ_max,j over 1 that
 ``verify`` accepts (0.01 % of the limit): the planner's own test accepts a ratio of at most 1,
 so this only covers the two solvers' accuracy."""
+
+
+def adjacent_bodies(parents, joint_a: int, joint_b: int) -> bool:
+    """Whether two bodies (their joints' indices; ``parents``: each joint's parent joint, as
+    ``pinocchio.Model.parents``) are one joint apart: a parent link and its child. Siblings
+    (two legs on one pelvis) are not adjacent."""
+    return joint_a == joint_b or parents[joint_a] == joint_b or parents[joint_b] == joint_a
 
 
 def hold_frame(normal, yaw: float = 0.0) -> np.ndarray:

@@ -24,6 +24,7 @@ from .exceptions import (
     UnknownLimb,
     UnknownRobot,
 )
+from .physical_rules import adjacent_bodies
 
 log = logging.getLogger(__name__)
 
@@ -93,10 +94,26 @@ class Robot:
         self.lower = self.model.lowerPositionLimit[7:].copy()
         self.upper = self.model.upperPositionLimit[7:].copy()
         self.collision_model.addAllCollisionPairs()
+        self.adjacent_pairs: list[tuple[str, str]] = []
         if srdf is not None and srdf.is_file():
             pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+        else:
+            self._drop_adjacent_pairs()
         self.ignored_pairs: list[tuple[str, str]] = []
         self._drop_pairs_in_contact_at_reference()
+
+    def _drop_adjacent_pairs(self) -> None:
+        """Without an SRDF, remove the self pairs of adjacent bodies (rule 2 of
+        :mod:`robots.physical_rules`, :func:`~robots.physical_rules.adjacent_bodies`): their
+        meshes nest around the joint between them (an exact check of two of the G1's wrist
+        links at a standing posture costs 5–9 ms)."""
+        gm, parents = self.collision_model, self.model.parents
+        # Indices first: removing a pair shifts the pair vector under its Python views.
+        for i, j in [(int(p.first), int(p.second)) for p in gm.collisionPairs]:
+            a, b = gm.geometryObjects[i], gm.geometryObjects[j]
+            if adjacent_bodies(parents, a.parentJoint, b.parentJoint):
+                self.adjacent_pairs.append((a.name, b.name))
+                gm.removeCollisionPair(pin.CollisionPair(i, j))
 
     def _foot_sphere(self, frame: str) -> ContactGeometry:
         """A point contact at ``frame``: the collision sphere on the frame's joint that contains

@@ -1,11 +1,12 @@
 """``stanceplan verify``: check a plan against the physical rules, independently of the planner.
 
 Implements :mod:`robots.physical_rules` with its own code on the exact geometry, sharing with
-the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame` and the plan
-file's reader:
+the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame`,
+:func:`robots.physical_rules.adjacent_bodies` and the plan file's reader:
 
 * :mod:`.model` rebuilds the robot from the URDF/SRDF (mass from the URDF's inertias; self
-  pairs from the SRDF minus those in collision at the reference posture, computed here);
+  pairs from the SRDF, or without one all but adjacent bodies', minus those in collision at
+  the reference posture, computed here);
 * :mod:`.contacts` — rule 1: point contacts (foot spheres) and surface contacts (soles:
   tilt, corners on the hold's plane, centred and headed per ``hold_frame``, inside the patch);
 * :mod:`.penetration` — rule 2: surface samples of every collision geometry against the

@@ -1,9 +1,11 @@
 """The robot rebuilt from the plan's URDF and SRDF alone (rule 1's geometry, rule 2's pairs).
 
 Nothing the planner computed is trusted: the mass is the sum of the URDF's inertias, the
-self-collision pairs are URDF × URDF minus the SRDF's disabled pairs minus the pairs already in
-collision at the SRDF's reference posture (computed here; the plan's ``ignored_pairs`` is never
-read). Only the plan's ``extra_frames`` (geometry the URDF lacks) are added.
+self-collision pairs are URDF × URDF minus the SRDF's disabled pairs (without an SRDF: minus the
+pairs of adjacent bodies, rule 2) minus the pairs already in collision at the reference posture
+(the plan's SRDF ``reference`` or the neutral one, with its ``reference_joints`` over it;
+computed here; the plan's ``ignored_pairs`` is never read). Only the plan's ``extra_frames``
+(geometry the URDF lacks) are added.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from robots.physical_rules import adjacent_bodies
 
 from ..exceptions import PlanFileError
 from ..plan import LimbContact, Plan
@@ -94,9 +98,20 @@ def build_model(plan: Plan) -> VerifyModel:
         if plan.reference is not None and plan.reference not in keys:
             raise PlanFileError(f"reference: no posture {plan.reference!r} in the SRDF; "
                                 f"it has {keys}")
-        reference = plan.reference or (keys[0] if keys else None)
+        reference = plan.reference
         if reference is not None:
             q_ref = model.referenceConfigurations[reference].copy()
+    else:
+        # Rule 2: without an SRDF, bodies one joint apart are not checked against each other.
+        pairs = [(int(p.first), int(p.second)) for p in gmodel.collisionPairs]
+        for i, j in pairs:  # by index: a removal shifts the pair vector under its views
+            if adjacent_bodies(model.parents, gmodel.geometryObjects[i].parentJoint,
+                               gmodel.geometryObjects[j].parentJoint):
+                gmodel.removeCollisionPair(pin.CollisionPair(i, j))
+    for joint, value in plan.reference_joints.items():
+        if not model.existJointName(joint) or model.joints[model.getJointId(joint)].nq != 1:
+            raise PlanFileError(f"reference_joints: no revolute or prismatic joint {joint!r}")
+        q_ref[model.joints[model.getJointId(joint)].idx_q] = float(value)
     gdata = pin.GeometryData(gmodel)
     pin.computeCollisions(model, data, gmodel, gdata, q_ref, False)
     dropped = []

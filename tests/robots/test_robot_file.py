@@ -124,3 +124,38 @@ def test_a_robot_file_gives_torque_limits_over_the_urdf_effort_limits(tmp_path):
     assert limits["FL_calf_joint"] == 9.0
     assert limits["FR_calf_joint"] == pytest.approx(0.5 * urdf["FR_calf_joint"])
     assert joint_torque_limits(load("go2")).as_dict() == urdf.as_dict()  # no table: the URDF's
+
+
+def _pair_names(gm) -> set[frozenset[str]]:
+    return {frozenset((gm.geometryObjects[p.first].name, gm.geometryObjects[p.second].name))
+            for p in gm.collisionPairs}
+
+
+def test_without_an_srdf_adjacent_bodies_are_not_paired_but_siblings_are():
+    g1 = load("g1")
+    assert g1.spec.srdf_path() is None and g1.adjacent_pairs
+    pairs = _pair_names(g1.collision_model)
+    assert frozenset(("left_wrist_roll_link_0", "left_wrist_pitch_link_0")) not in pairs
+    # Two legs on one pelvis are siblings, not neighbours: still checked.
+    assert frozenset(("left_hip_pitch_link_0", "right_hip_pitch_link_0")) in pairs
+    assert frozenset(("left_knee_link_0", "right_knee_link_0")) in pairs
+    assert not load("hyq").adjacent_pairs  # an SRDF says which pairs to skip
+
+
+@pytest.mark.parametrize("name", ["g1", "go2", "talos", "climber"])
+def test_verify_rebuilds_the_planners_self_pairs(name):
+    """One specification (rule 2): verify's own model has the planner robot's self pairs,
+    reference_joints included (the G1's bent knees)."""
+    from planner.plan import Plan
+    from planner.verify.model import build_model
+
+    robot = load(name)
+    plan = Plan(robot=robot.load_name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
+                gravity=[0.0, 0.0, -9.81], holds=[], limbs=dict(robot.contact_geometry),
+                stances=[], steps=[], package_dirs=robot.spec.package_dirs(),
+                srdf=str(robot.spec.srdf_path()) if robot.spec.srdf_path() else None,
+                extra_frames={k: {"parent": p, "offset": list(o)}
+                              for k, (p, o) in robot.spec.extra_frames.items()},
+                reference=robot.spec.reference,
+                reference_joints=dict(robot.spec.reference_joints))
+    assert _pair_names(build_model(plan).geometry) == _pair_names(robot.collision_model)
