@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from equilibrium import Stance, TestSampleCache
+from equilibrium import SolverError, Stance, TestSampleCache
 from equilibrium.polygons import clip_half_plane
 from robots import (
     CollisionChecker,
@@ -102,6 +102,9 @@ class SearchStats:
     """Children whose one-step paths were planned (when first popped: lazy edges)."""
     lazy_edges_failed: int = 0
     """... and those whose paths could not be planned (the child is dropped)."""
+    guide_failures: int = 0
+    """Guiding-cache queries Clarabel could not decide (those samples fall back to random
+    ones; the stance is skipped when its region cannot be started)."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -262,8 +265,12 @@ class StancePlanner(TransitionSampling):
         goal = self.scenario.goal
         if goal.kind != "cm":
             return None
-        cache = self.guide_cache(node.contacts)
-        cache.approx.initialize()
+        try:
+            cache = self.guide_cache(node.contacts)
+            cache.approx.initialize()
+        except SolverError:
+            self.stats.guide_failures += 1
+            return None
         region = cache.inner
         lo, hi = np.asarray(goal.cm_min, dtype=float), np.asarray(goal.cm_max, dtype=float)
         for axis in (0, 1):
@@ -332,8 +339,13 @@ class StancePlanner(TransitionSampling):
                 rest = {k: v for k, v in node.contacts.items() if k != limb}
                 if not rest:
                     continue
-                cache = self.guide_cache(rest)
-                if not cache.inner.size:
+                try:
+                    cache = self.guide_cache(rest)
+                    standing = bool(cache.inner.size)
+                except SolverError:
+                    self.stats.guide_failures += 1
+                    continue
+                if not standing:
                     continue  # the robot cannot stand without this limb
                 # T1: on σ's manifold, valid for σ − L (CM inside its region), L still
                 # touching its hold.

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from equilibrium import TestSampleCache, points_in_convex_polygon
+from equilibrium import SolverError, TestSampleCache, points_in_convex_polygon
 from robots import (
     Hold,
     Robot,
@@ -127,7 +127,11 @@ class TransitionSampling:
             near = kin.com(x_from)[:2]
             targets = [near] if keep_cm else []
             if self.settings.guided:
-                targets += self._cm_targets(cm_contacts, near, self.settings.transition_samples)
+                try:
+                    targets += self._cm_targets(cm_contacts, near,
+                                                self.settings.transition_samples)
+                except SolverError:  # the guide only advises: sample at random instead
+                    self.stats.guide_failures += 1
             for target in targets:
                 self.stats.guided_samples += 1
                 with Stage(profile, "ik"):

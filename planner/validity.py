@@ -14,6 +14,7 @@ no torques. Order, cheapest first: limits and the CM (about 1 µs, a cache hit),
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Hashable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ from time import perf_counter
 import numpy as np
 import pinocchio as pin
 
-from equilibrium import Stance
+from equilibrium import SolverError, Stance
 from robots import CollisionChecker, Robot, Terrain
 from robots.collision import stance_features
 from robots.physical_rules import LIMIT_TOLERANCE
@@ -30,6 +31,8 @@ from robots.torques import TorqueEquilibrium, TorqueLimits, joint_torque_limits
 
 from .equilibrium_backends import EquilibriumBackend
 from .profile import StageProfile
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -54,6 +57,9 @@ class ValidityStats:
     """Seconds of ``time`` spent computing the CM and asking the equilibrium backend."""
     time_collisions: float = 0.0
     """Seconds of ``time`` spent in the collision checker."""
+    solver_failures: int = 0
+    """Equilibrium queries Clarabel could not decide (a numerical error at a CM on the region's
+    boundary, say): the configuration is counted invalid, never certified."""
 
     def to_dict(self) -> dict[str, float]:
         """Plain-data form."""
@@ -143,8 +149,15 @@ class StanceValidity:
                 stats.limit_failures += 1
                 return False
             com = pin.centerOfMass(self._model, self._data, q, False)
-            inside = self.backend.contains(self.key, self.stance,
-                                           (float(com[0]), float(com[1])), self.margin)
+            try:
+                inside = self.backend.contains(self.key, self.stance,
+                                               (float(com[0]), float(com[1])), self.margin)
+            except SolverError as exn:
+                # Undecided is not in equilibrium: the planner only keeps what it certified.
+                stats.solver_failures += 1
+                stats.time_equilibrium += perf_counter() - t
+                log.debug("equilibrium query undecided, configuration rejected: %s", exn)
+                return False
             t1 = perf_counter()
             stats.time_equilibrium += t1 - t
             if not inside:

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from equilibrium import SocpPerQuery
+from equilibrium import Contact, SocpPerQuery, SolverError, Stance
 from experiments.cli import main
 from planner import (
     BACKENDS,
@@ -18,7 +18,15 @@ from planner import (
     make_backend,
     verify_plan,
 )
-from robots import StanceKinematics, find_start_configuration, load_scenario, project_to_manifold
+from planner.equilibrium_backends import SocpBackend
+from planner.validity import StanceValidity, ValidityStats
+from robots import (
+    CollisionChecker,
+    StanceKinematics,
+    find_start_configuration,
+    load_scenario,
+    project_to_manifold,
+)
 
 
 @pytest.fixture(scope="module")
@@ -117,3 +125,32 @@ def test_malformed_plan_files_are_typed_errors(tmp_path, capsys):
     assert main(["verify", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1
+
+
+# A stance of anymal-stairs (seed 2, one SOCP per query) and a CM 0.2 mm from its region's
+# edge where Clarabel stops with a NumericalError, fresh solve included (three parallel
+# normals: the feasible forces there have no interior).
+DEGENERATE = Stance(contacts=(
+    Contact((0.7403971754631852, 0.3957750855552433, 0.45), (0.0, 0.0, 1.0), 0.8561448369466855),
+    Contact((-0.04073636566520529, 0.4050673083625672, 0.0), (0.0, 0.0, 1.0), 0.767570840555851),
+    Contact((0.3524618758144386, -0.200030808347541, 0.3), (0.0, 0.0, 1.0), 0.7073919396001394)),
+    mass=52.13484999999999)
+UNDECIDED_CM = (0.10133151040885276, 0.1864237974177094)
+
+
+def test_an_undecided_equilibrium_query_rejects_the_configuration(wall):
+    with pytest.raises(SolverError, match="NumericalError"):
+        SocpPerQuery(DEGENERATE).contains(UNDECIDED_CM)
+
+    class Degenerate(SocpBackend):  # the real solver, asked the recorded query
+        def contains(self, key, stance, cm_xy, margin=0.0):
+            return super().contains("degenerate", DEGENERATE, UNDECIDED_CM, margin)
+
+    sc, robot, q, _ = wall
+    stats = ValidityStats()
+    check = StanceValidity(robot, sc.terrain, dict(sc.start_stance),
+                           StanceKinematics(robot, sc.terrain, sc.start_stance)
+                           .equilibrium_stance(), Degenerate(),
+                           CollisionChecker(robot, sc.terrain), stats)
+    assert not check.valid_q(q)
+    assert stats.solver_failures == 1 and stats.equilibrium_failures == 0
