@@ -41,6 +41,11 @@ SAMPLE_SPACING: float = 0.005
 """Spacing (m) of the points sampled on the surface of the geometries tested with the feature
 rule; penetration between samples is under spacing²/(8·curvature radius)."""
 
+COAL_DISTANCE_TOLERANCE: float = 1e-5
+"""Smallest distance (m) coal must report between an end body's geometry and a terrain box for
+the feature rule to skip the body's samples against that box (a margin over the accuracy of
+coal's GJK distance)."""
+
 CLUSTERS_PER_AXIS: int = 8
 """A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
 two sample spacings); a cell's bounding sphere culls its points against each box."""
@@ -408,9 +413,13 @@ class CollisionChecker:
             world_centres = None
             sphere = g in self._sphere_radius  # then "close" is exact: it reaches the box
             for b in (int(j) for j in np.flatnonzero(close[i])):
-                if not sphere and not pin.computeCollision(
-                        gm, gd, self._pair_index[(g, self.terrain_geoms[b])]):
-                    continue  # coal: this geometry does not reach the box at all
+                if not sphere and pin.computeDistance(
+                        gm, gd, self._pair_index[(g, self.terrain_geoms[b])]
+                ).min_distance > COAL_DISTANCE_TOLERANCE:
+                    # coal: this geometry (or its hull, which contains it) is apart from the
+                    # box. A distance query, not a collision query: those carry the hulls'
+                    # security margin, which every standing sole is within.
+                    continue
                 verdict = self._sphere_on_face(limb, g, M, b, features[limb])
                 if verdict is not None:
                     if verdict:

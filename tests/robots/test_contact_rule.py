@@ -15,8 +15,10 @@ from robots import (
     StanceKinematics,
     Terrain,
     climbing_wall,
+    find_start_configuration,
     flat_ground,
     load,
+    load_scenario,
     project_to_manifold,
 )
 from robots.collision import stance_features
@@ -161,3 +163,29 @@ def test_the_chassis_through_the_ground_is_a_collision_whatever_stands():
     sunk = q.copy()
     sunk[2] -= 0.25
     assert checker.in_collision(sunk, stance_features(terrain, contacts))
+
+
+def test_standing_soles_skip_their_samples_when_coal_says_apart(monkeypatch):
+    """Cheapest test first: a sole resting on its hold is within the hulls' collision security
+    margin, but coal's distance says apart, so its ~12 000 samples are never tested (they
+    made a TALOS check cost 1.5 ms)."""
+    import robots.collision as collision
+
+    sc = load_scenario("talos-walk")
+    q, _ = find_start_configuration(sc)
+    checker = CollisionChecker(sc.robot(), sc.terrain)
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    real = collision.box_depth
+    monkeypatch.setattr(collision, "box_depth", counted)
+    assert not checker.in_collision(q, stance_features(sc.terrain, sc.start_stance))
+    assert calls == []
+    # Sunk 2 mm (within the penetration tolerance), the samples decide, and accept it.
+    sunk = q.copy()
+    sunk[2] -= 0.002
+    assert not checker.in_collision(sunk, stance_features(sc.terrain, sc.start_stance))
+    assert calls
