@@ -289,7 +289,6 @@ class CollisionChecker:
         self._samples: dict[int, np.ndarray] = {}
         self._sample_radius: dict[int, float] = {}
         self._sphere_radius: dict[int, float] = {}
-        self._last_depth = 0.0
         self._clusters: dict[int, tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
         for limb, fid in robot.limb_frames.items():
             subtree = _subtree(robot, robot.model.frames[fid].parentJoint)
@@ -357,36 +356,41 @@ class CollisionChecker:
         near = np.sum((points - contact) ** 2, axis=1) <= R2
         return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
 
-    def _sphere_on_face(self, limb: str, g: int, M: pin.SE3, b: int,
-                        holds: Sequence[Hold]) -> bool | None:
-        """Exact verdict for a sphere resting on one face of box b (its centre over the face):
-        the sphere's part inside the box is then a cap of chord radius √(2 r d) around its
-        deepest point, d the depth. ``None`` when that case does not apply (then the samples
-        decide)."""
+    def _sphere_verdict(self, limb: str, g: int, M: pin.SE3, b: int,
+                        holds: Sequence[Hold]) -> tuple[bool, float, bool] | None:
+        """Exact-or-stricter verdict for a sphere against box b, from the point c of the box
+        nearest to the sphere's centre (``None`` for a geometry that is not a sphere).
+
+        With the centre at distance e > 0 from the box, every point of the sphere inside the
+        box is less than r − e deep and within √(r² − e²) of c (a cap around c when the centre
+        is over a face); with the centre inside, less than its depth + r deep and within r of
+        it. The sphere passes when that depth is at most SURFACE_TOLERANCE, or at most
+        PENETRATION_TOLERANCE with the whole region within FEATURE_RADIUS of an active feature.
+        Otherwise it fails, even when only part of the region lies outside the features: the
+        planner may be stricter than the rule, never laxer. (Samples 5 mm apart can miss the
+        cap of a 5 mm sphere entirely.) Returns (passes, depth bound m, near a feature)."""
         radius = self._sphere_radius.get(g)
         if radius is None:
             return None
         R = self._box_rotation[b]
+        half = self._box_half[b]
         local = R.T @ (M.translation - self._box_centre[b])
-        excess = np.abs(local) - self._box_half[b]
-        out = np.flatnonzero(excess > 0)
-        if len(out) != 1:
-            return None
-        axis = int(out[0])
-        depth = radius - float(excess[axis])
-        self._last_depth = depth
-        if depth <= SURFACE_TOLERANCE:
-            return True
-        if depth > PENETRATION_TOLERANCE:
-            return False
-        normal = R[:, axis] * (1.0 if local[axis] > 0 else -1.0)
-        deepest = M.translation - radius * normal
-        spread = math.sqrt(2 * radius * depth)
-        for hold in holds:
-            near = self._near_feature(limb, hold, deepest[None, :], FEATURE_RADIUS - spread)
-            if near[0]:
-                return True
-        return None  # not certainly inside the feature: let the samples decide
+        nearest = np.clip(local, -half, half)
+        e = float(np.linalg.norm(local - nearest))
+        if e > 0.0:
+            depth = radius - e
+            if depth <= SURFACE_TOLERANCE:
+                return True, max(depth, 0.0), True
+            spread = math.sqrt(max(radius * radius - e * e, 0.0))
+            centre = self._box_centre[b] + R @ nearest
+        else:
+            depth = float(np.min(half - np.abs(local))) + radius
+            spread = radius
+            centre = M.translation
+        near = any(self._near_feature(limb, hold, centre[None, :],
+                                      FEATURE_RADIUS - spread)[0]
+                   for hold in holds) if spread < FEATURE_RADIUS else False
+        return near and depth <= PENETRATION_TOLERANCE, depth, near
 
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:
@@ -420,12 +424,13 @@ class CollisionChecker:
                     # box. A distance query, not a collision query: those carry the hulls'
                     # security margin, which every standing sole is within.
                     continue
-                verdict = self._sphere_on_face(limb, g, M, b, features[limb])
+                verdict = self._sphere_verdict(limb, g, M, b, features[limb])
                 if verdict is not None:
-                    if verdict:
+                    passes, depth, near = verdict
+                    if passes:
                         continue
                     out.append(FeatureViolation(gm.geometryObjects[g].name,
-                                                self._box_names[b], self._last_depth, True))
+                                                self._box_names[b], depth, near))
                     if first_only:
                         return out
                     continue

@@ -189,3 +189,26 @@ def test_standing_soles_skip_their_samples_when_coal_says_apart(monkeypatch):
     sunk[2] -= 0.002
     assert not checker.in_collision(sunk, stance_features(sc.terrain, sc.start_stance))
     assert calls
+
+
+# A G1 swing from g7_5 to g8_4 (hold 82 to 92) planned with one SOCP per query, right foot on
+# g6_4 (70): the left foot's 5 mm sphere at its heel is 0.37 mm into the ground, 2.4 cm from
+# both soles' places. Its cap (1.9 mm across) fell between the sphere's 5 mm samples, and the
+# plan failed verify.
+G1_HEEL_IN_GROUND = [
+    0.000105683, -0.100674569, 0.739971907, -0.015882539, -0.032946489, -0.017141778,
+    0.999183884, -0.466545858, -0.094466804, 0.107432808, 0.594854497, -0.069184708,
+    0.168281103, -0.17247937, 0.244156039, -0.068335593, 0.642196277, -0.408268064,
+    -0.220301255, -0.00376977, 0.038223884, -0.011821699, -0.043386769, 0.243371318,
+    0.007470792, 0.903042916, 0.015195641, -0.032425008, -0.004100108, 0.035512868,
+    -0.216280366, 0.013431608, 0.883956914, 0.016057755, 0.026694972, 0.004562897]
+
+
+def test_a_small_foot_sphere_into_the_ground_away_from_the_features_is_caught():
+    sc = load_scenario("g1-walk")
+    checker = CollisionChecker(sc.robot(), sc.terrain)
+    features = {"right_foot": [sc.terrain.hold(70)],
+                "left_foot": [sc.terrain.hold(82), sc.terrain.hold(92)]}
+    q = np.array(G1_HEEL_IN_GROUND)
+    assert checker.in_collision(q, features)
+    assert checker.colliding_pairs(q, features) == [("left_ankle_roll_link_0", "terrain_ground")]
