@@ -159,10 +159,11 @@ def _profile_plot(profile: list[dict[str, Any]], out: Path) -> Path | None:
               else f"{r['scenario']} ({r['equilibrium']})" for r in profile]
     fig, ax = plt.subplots(figsize=(9.0, 0.8 + 0.32 * len(profile)))
     left = np.zeros(len(profile))
-    colours = plt.get_cmap("tab10")
+    tab20 = plt.get_cmap("tab20")  # the dark shades, then a light one: distinct colours
+    colours = [tab20(2 * i if 2 * i < 20 else 2 * i - 19) for i in range(len(PROFILE_STAGES))]
     for i, k in enumerate(PROFILE_STAGES):
         share = np.array([r[k] or 0.0 for r in profile])
-        ax.barh(range(len(profile)), share, left=left, color=colours(i), label=k)
+        ax.barh(range(len(profile)), share, left=left, color=colours[i], label=k)
         left += share
     ax.set_yticks(range(len(profile)), labels, fontsize=8)
     ax.invert_yaxis()
