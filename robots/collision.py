@@ -426,11 +426,11 @@ class CollisionChecker:
                     continue
                 verdict = self._sphere_verdict(limb, g, M, b, features[limb])
                 if verdict is not None:
-                    passes, depth, near = verdict
+                    passes, sphere_depth, near = verdict
                     if passes:
                         continue
                     out.append(FeatureViolation(gm.geometryObjects[g].name,
-                                                self._box_names[b], depth, near))
+                                                self._box_names[b], sphere_depth, near))
                     if first_only:
                         return out
                     continue
