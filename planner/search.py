@@ -363,8 +363,10 @@ class StancePlanner(TransitionSampling):
                     if key in self._failed:
                         self.stats.transitions_memoized += 1
                         continue
-                    if time.perf_counter() > deadline or shared.get("a", t1) is None:
-                        break  # out of time, or a sibling found t1 out of the robot's reach
+                    if time.perf_counter() > deadline:
+                        break
+                    if "a" in shared and shared["a"] is None:
+                        break  # a sibling's edge found no path to t1: none of them has one
                     self.stats.transitions_tried += 1
                     new = dict(rest)
                     new[limb] = hold
