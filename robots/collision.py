@@ -304,7 +304,13 @@ class CollisionChecker:
                     self._sphere_radius[g] = float(geo.radius)
                 self._clusters[g] = _clusters(pts, max(
                     2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
-        self._box_rotations = np.array(self._box_rotation).reshape(-1, 3, 3)
+        # All boxes' rotations side by side (3 × 3B) and their centres in their own frames.
+        self._box_frames = (np.hstack(self._box_rotation) if self._box_rotation
+                            else np.zeros((3, 0)))
+        self._box_offsets = np.concatenate(
+            [c @ R for c, R in zip(self._box_centre, self._box_rotation, strict=True)]
+        ) if self._box_rotation else np.zeros(0)
+        self._feature_geoms: dict[tuple[str, ...], tuple[list[tuple[str, int]], np.ndarray]] = {}
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             robot.model, gm, self.geometry_data)
         self._frames = dict(robot.limb_frames)
@@ -400,64 +406,81 @@ class CollisionChecker:
         if not len(self._box_centre) or not features:
             return out
         gd, gm = self.geometry_data, self.geometry_model
-        geoms = [(limb, g) for limb in features for g in self.limb_bodies[limb]]
+        key = tuple(features)
+        cached = self._feature_geoms.get(key)
+        if cached is None:
+            geoms_ = [(limb, g) for limb in features for g in self.limb_bodies[limb]]
+            radii_ = np.array([self._sample_radius[g] for _, g in geoms_])
+            spheres_ = np.array([self._sphere_radius.get(g, np.nan) for _, g in geoms_])
+            cached = self._feature_geoms[key] = (geoms_, radii_ ** 2, spheres_)
+        geoms, radii2, sphere_radii = cached
         if not geoms:
             return out
-        centres = np.array([gd.oMg[g].translation for _, g in geoms])
-        radii = np.array([self._sample_radius[g] for _, g in geoms])
-        # Distance from each geometry's centre to each box (0 inside) against its radius.
-        local = np.einsum("bji,gbj->gbi", self._box_rotations,
-                          centres[:, None, :] - self._box_centre[None, :, :])
-        gap = np.linalg.norm(np.maximum(np.abs(local) - self._box_half[None], 0.0), axis=2)
-        close = gap < radii[:, None]
-        for i in np.flatnonzero(close.any(axis=1)):
-            limb, g = geoms[i]
-            M = gd.oMg[g]
-            cluster_centres, cluster_radii, members = self._clusters[g]
-            world_centres = None
-            sphere = g in self._sphere_radius  # then "close" is exact: it reaches the box
-            for b in (int(j) for j in np.flatnonzero(close[i])):
-                if not sphere and pin.computeDistance(
-                        gm, gd, self._pair_index[(g, self.terrain_geoms[b])]
-                ).min_distance > COAL_DISTANCE_TOLERANCE:
-                    # coal: this geometry (or its hull, which contains it) is apart from the
-                    # box. A distance query, not a collision query: those carry the hulls'
-                    # security margin, which every standing sole is within.
+        oMg = gd.oMg
+        centres = np.array([oMg[g].translation for _, g in geoms])
+        # Distance from each geometry's centre to each box (0 inside) against its radius:
+        # the centres in every box's frame by one product, (c − c_b)ᵀ R_b = cᵀ R_b − c_bᵀ R_b.
+        local = (centres @ self._box_frames - self._box_offsets).reshape(len(geoms), -1, 3)
+        outside = np.maximum(np.abs(local) - self._box_half[None], 0.0)
+        gap2 = np.einsum("gbi,gbi->gb", outside, outside)
+        close = gap2 < radii2[:, None]
+        if not close.any():
+            return out
+        # A sphere with its centre outside the box and at most SURFACE_TOLERANCE deep in it
+        # passes: the first case of _sphere_verdict, decided here for every pair at once (a
+        # standing foot sphere is within the closure tolerance of its hold's box).
+        shallow = (gap2 > 0.0) & (sphere_radii[:, None] - np.sqrt(gap2) <= SURFACE_TOLERANCE)
+        pending = close & ~shallow
+        current = -1
+        for i, b in zip(*(a.tolist() for a in np.nonzero(pending)), strict=True):
+            if i != current:
+                current = i
+                limb, g = geoms[i]
+                M = oMg[g]
+                cluster_centres, cluster_radii, members = self._clusters[g]
+                world_centres = None
+                sphere = g in self._sphere_radius  # then "close" is exact: it reaches the box
+            if not sphere and pin.computeDistance(
+                    gm, gd, self._pair_index[(g, self.terrain_geoms[b])]
+            ).min_distance > COAL_DISTANCE_TOLERANCE:
+                # coal: this geometry (or its hull, which contains it) is apart from the
+                # box. A distance query, not a collision query: those carry the hulls'
+                # security margin, which every standing sole is within.
+                continue
+            verdict = self._sphere_verdict(limb, g, M, b, features[limb])
+            if verdict is not None:
+                passes, sphere_depth, near = verdict
+                if passes:
                     continue
-                verdict = self._sphere_verdict(limb, g, M, b, features[limb])
-                if verdict is not None:
-                    passes, sphere_depth, near = verdict
-                    if passes:
-                        continue
-                    out.append(FeatureViolation(gm.geometryObjects[g].name,
-                                                self._box_names[b], sphere_depth, near))
-                    if first_only:
-                        return out
-                    continue
-                if world_centres is None:
-                    world_centres = cluster_centres @ M.rotation.T + M.translation
-                reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
-                                  self._box_half[b]) + cluster_radii
-                hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
-                if not len(hit):
-                    continue
-                index = np.concatenate([members[k] for k in hit])
-                pts = self._samples[g][index] @ M.rotation.T + M.translation
-                depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
-                                  self._box_half[b])
-                inside = depth > SURFACE_TOLERANCE
-                if not inside.any():
-                    continue
-                p_in, d_in = pts[inside], depth[inside]
-                ok = np.zeros(len(p_in), dtype=bool)
-                for hold in features[limb]:
-                    ok |= self._near_feature(limb, hold, p_in)
-                bad = ~ok | (d_in > PENETRATION_TOLERANCE)
-                if bad.any():
-                    out.append(FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
-                                                float(np.max(d_in[bad])), bool(ok[bad].all())))
-                    if first_only:
-                        return out
+                out.append(FeatureViolation(gm.geometryObjects[g].name,
+                                            self._box_names[b], sphere_depth, near))
+                if first_only:
+                    return out
+                continue
+            if world_centres is None:
+                world_centres = cluster_centres @ M.rotation.T + M.translation
+            reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
+                              self._box_half[b]) + cluster_radii
+            hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
+            if not len(hit):
+                continue
+            index = np.concatenate([members[k] for k in hit])
+            pts = self._samples[g][index] @ M.rotation.T + M.translation
+            depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
+                              self._box_half[b])
+            inside = depth > SURFACE_TOLERANCE
+            if not inside.any():
+                continue
+            p_in, d_in = pts[inside], depth[inside]
+            ok = np.zeros(len(p_in), dtype=bool)
+            for hold in features[limb]:
+                ok |= self._near_feature(limb, hold, p_in)
+            bad = ~ok | (d_in > PENETRATION_TOLERANCE)
+            if bad.any():
+                out.append(FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
+                                            float(np.max(d_in[bad])), bool(ok[bad].all())))
+                if first_only:
+                    return out
         return out
 
     # ------------------------------------------------------------------ queries

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
 
 from equilibrium import Stance
 
@@ -108,6 +109,11 @@ class StanceKinematics:
         for g in self.geometry:
             rows.append(rows[-1] + g.residual_size)
         self._rows = rows
+        # Per contact, what the residual and Jacobian need (built once: they run ~10⁵ times a
+        # search, from OMPL's closure callbacks and every Newton step).
+        self._terms = [(f, rows[i], self.targets[i], self.target_rotations[i],
+                        off if off.any() else None)
+                       for i, (f, off) in enumerate(zip(self.frames, self._offsets, strict=True))]
         self._data = robot.model.createData()
         self._evaluated: bytes | None = None
         self._com: tuple[np.ndarray, np.ndarray] | None = None
@@ -127,16 +133,14 @@ class StanceKinematics:
     # ------------------------------------------------------------------ constraint
     def _residual_from_data(self, data) -> np.ndarray:
         out = np.empty(self.codimension)
-        for i, f in enumerate(self.frames):
-            M = data.oMf[f]
-            r0 = self._rows[i]
-            R_t = self.target_rotations[i]
+        oMf = data.oMf
+        for f, r0, target, R_t, off in self._terms:
+            M = oMf[f]
             if R_t is None:
-                off = self._offsets[i]
-                p = M.translation if not off.any() else M.translation + M.rotation @ off
-                out[r0:r0 + 3] = p - self.targets[i]
+                p = M.translation if off is None else M.translation + M.rotation @ off
+                out[r0:r0 + 3] = p - target
             else:
-                out[r0:r0 + 3] = M.translation - self.targets[i]
+                out[r0:r0 + 3] = M.translation - target
                 out[r0 + 3:r0 + 6] = pin.log3(R_t.T @ M.rotation)
         return out
 
@@ -155,13 +159,12 @@ class StanceKinematics:
         return self._data
 
     def _to_planner(self, Jv: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """Jv · dv/dx (:meth:`tangent_map`) without forming the product: the free flyer's
-        columns times Rᵀ and J_r(r), the joints' unchanged."""
-        J = Jv.copy()
+        """Jv · dv/dx (:meth:`tangent_map`) in place, without forming the product: the free
+        flyer's columns times Rᵀ and J_r(r), the joints' unchanged."""
         R = self._data.oMi[1].rotation  # the free flyer's rotation, exp3(r)
-        J[:, 0:3] = Jv[:, 0:3] @ R.T
-        J[:, 3:6] = Jv[:, 3:6] @ pin.Jexp3(x[3:6])
-        return J
+        Jv[:, 0:3] = Jv[:, 0:3] @ R.T
+        Jv[:, 3:6] = Jv[:, 3:6] @ pin.Jexp3(x[3:6])
+        return Jv
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """F(x): contact errors (m; rad for a surface's rotation), stacked."""
@@ -181,21 +184,18 @@ class StanceKinematics:
 
     def _jacobian_from_data(self, model, data, x: np.ndarray) -> np.ndarray:
         J = np.empty((self.codimension, model.nv))
-        for i, f in enumerate(self.frames):
+        oMf = data.oMf
+        for f, r0, _, R_t, off in self._terms:
             Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
-            M = data.oMf[f]
-            r0 = self._rows[i]
-            R_t = self.target_rotations[i]
             if R_t is None:
-                off = self._offsets[i]
-                if off.any():
-                    J[r0:r0 + 3] = Jf[:3] - pin.skew(M.rotation @ off) @ Jf[3:]
+                if off is not None:
+                    J[r0:r0 + 3] = Jf[:3] - pin.skew(oMf[f].rotation @ off) @ Jf[3:]
                 else:
                     J[r0:r0 + 3] = Jf[:3]
             else:
+                R = oMf[f].rotation
                 J[r0:r0 + 3] = Jf[:3]
-                E = R_t.T @ M.rotation
-                J[r0 + 3:r0 + 6] = pin.Jlog3(E) @ M.rotation.T @ Jf[3:]
+                J[r0 + 3:r0 + 6] = pin.Jlog3(R_t.T @ R) @ R.T @ Jf[3:]
         return self._to_planner(J, x)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
@@ -216,7 +216,7 @@ class StanceKinematics:
         x = np.asarray(x, dtype=float)
         data = self._evaluate(x)
         if self._com is None:
-            Jc = pin.jacobianCenterOfMass(self.robot.model, data, False)
+            Jc = np.array(pin.jacobianCenterOfMass(self.robot.model, data, False))
             self._com = (data.com[0].copy(), self._to_planner(Jc, x))
         return self._com
 
@@ -277,6 +277,8 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
     com_errors: list[float] = []
     errors: list[float] = []
     lower, upper = robot.lower, robot.upper
+    damping = DAMPING * np.eye(kin.codimension)
+    damping2 = DAMPING * np.eye(2)
     for it in range(max_iterations + 1):
         e, J = kin.residual_and_jacobian(x)
         err = float(np.max(np.abs(e))) if e.size else 0.0
@@ -294,28 +296,28 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
         # Joints at a limit that the step would push further out are frozen (their columns
         # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
         free = np.ones(n, dtype=bool)
+        Jf = J
         for _ in range(3):
-            Jf = J * free
-            A = Jf @ Jf.T + DAMPING * np.eye(len(e))
+            A = Jf @ Jf.T + damping
             if secondary:
                 # One solve for the step and the null-space projector of the contact task
                 # (within the free coordinates).
-                solved = np.linalg.solve(A, np.column_stack([e, Jf]))
+                solved = _spd_solve(A, np.column_stack([e, Jf]))
                 step = -Jf.T @ solved[:, 0]
                 N = np.diag(free.astype(float)) - Jf.T @ solved[:, 1:]
                 if com_target is not None:
                     Jc = Jcom[:2] @ N
-                    step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
-                                                         com_weight * ec))
+                    step += N @ (-Jc.T @ _spd_solve(Jc @ Jc.T + damping2, com_weight * ec))
                 if posture is not None and posture_gain > 0:
                     step += posture_gain * (N @ (posture - x))
             else:
-                step = -Jf.T @ np.linalg.solve(A, e)
+                step = -Jf.T @ _spd_solve(A, e)
             j, dj = x[6:], step[6:]
             blocked = free[6:] & (((j <= lower) & (dj < 0)) | ((j >= upper) & (dj > 0)))
             if not blocked.any():
                 break
             free[6:] &= ~blocked
+            Jf = J * free
         biggest = float(np.max(np.abs(step)))
         if biggest > MAX_STEP:
             step *= MAX_STEP / biggest
@@ -326,6 +328,15 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
         polished.iterations += it
         return polished
     return ProjectionResult(False, x, max_iterations, err)
+
+
+def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A⁻¹ b for a damped normal matrix A = J Jᵀ + λ²I (symmetric positive definite), by
+    LAPACK's Cholesky solver: a third of ``numpy.linalg.solve``'s per-call cost at these sizes
+    (6–36 rows), which the Newton steps pay ~10⁵ times a search. Falls back to the LU solve if
+    the factorisation fails (A numerically indefinite)."""
+    _, x, info = _dposv(A, b)
+    return x if info == 0 else np.linalg.solve(A, b)
 
 
 def _stalled(errors: list[float]) -> bool:
