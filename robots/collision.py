@@ -310,7 +310,10 @@ class CollisionChecker:
         self._box_offsets = np.concatenate(
             [c @ R for c, R in zip(self._box_centre, self._box_rotation, strict=True)]
         ) if self._box_rotation else np.zeros(0)
-        self._feature_geoms: dict[tuple[str, ...], tuple[list[tuple[str, int]], np.ndarray]] = {}
+        # Per set of active limbs: their end bodies' geometries, squared bounding radii and
+        # sphere radii (NaN: not a sphere).
+        self._feature_geoms: dict[tuple[str, ...],
+                                  tuple[list[tuple[str, int]], np.ndarray, np.ndarray]] = {}
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             robot.model, gm, self.geometry_data)
         self._frames = dict(robot.limb_frames)
