@@ -20,6 +20,11 @@ STEP_PER_REACH: float = 0.5
 """A limb's typical step, as a fraction (dimensionless) of its reach (hip to foot)."""
 
 
+def typical_step(robot: Robot, limb: str) -> float:
+    """A limb's typical step (m): STEP_PER_REACH × its reach."""
+    return STEP_PER_REACH * float(robot.limb_reach[limb])
+
+
 def typical_advance(robot: Robot) -> float:
     """CM progress (m) one stance change typically makes.
 

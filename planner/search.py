@@ -35,7 +35,7 @@ from robots import (
 )
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
-from .heuristic import GoalHeuristic
+from .heuristic import GoalHeuristic, typical_step
 from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
 from .plan import Plan
 from .plan_assembly import assemble_plan
@@ -51,9 +51,12 @@ DEFAULT_MARGIN: float = 0.01
 """Equilibrium margin (m) the planner keeps by default: the CM stays at least this far inside
 the support region of every stance it stands in (``--margin``)."""
 
-HOLD_DISTANCE_WEIGHT: float = 0.5
-"""Weight (dimensionless) of a hold's distance from the limb's end-effector when candidate
-holds are ordered; their progress towards the goal (m) counts with weight 1."""
+HOLD_DISTANCE_WEIGHT: float = 1.0
+"""Weight (dimensionless) of the part of a hold's distance from the limb's end-effector beyond
+a typical step (:func:`planner.heuristic.typical_step`) when candidate holds are ordered; their
+progress towards the goal (m, of the stance's holds' centroid) counts with weight 1. Beyond a
+typical step a metre further then costs more than the centroid gains (it moves 1/n of the
+limb's advance, n limbs), and within it the holds are ordered by progress alone."""
 
 
 @dataclass
@@ -300,11 +303,14 @@ class StancePlanner(TransitionSampling):
         return goal.reached_by_cm(self.robot.com(self.robot.to_q(node.x)))
 
     def _ordered_holds(self, q: np.ndarray, limb: str, contacts: Contacts) -> list[int]:
-        """Candidate holds for ``limb``: within reach, best heuristic first."""
+        """Candidate holds for ``limb``: within reach, best first: most progress of the
+        stance's holds towards the goal, less :data:`HOLD_DISTANCE_WEIGHT` times the distance
+        beyond a typical step; nearer first among equals."""
         used = set(contacts.values())
         cands = [h for h in candidate_holds(self.robot, self.terrain, q, limb, used)
                  if self.scenario.allowed(limb, h)]
         here = self.robot.limb_positions(q)[limb]
+        step = typical_step(self.robot, limb)
         scored = []
         for h in cands:
             new = {k: v for k, v in contacts.items() if k != limb}
@@ -320,11 +326,12 @@ class StancePlanner(TransitionSampling):
                 target = self.terrain.hold(goal.hold or 0).r
                 score = float(np.linalg.norm(self._holds[h] - target)) if limb == goal.limb \
                     else float(np.linalg.norm(pts.mean(axis=0) - target))
-            # Prefer progress towards the goal, then short reaches.
-            scored.append((score + HOLD_DISTANCE_WEIGHT * float(np.linalg.norm(
-                self._holds[h] - here)), h))
+            # Prefer progress towards the goal within a typical step, then short reaches.
+            distance = float(np.linalg.norm(self._holds[h] - here))
+            scored.append((score + HOLD_DISTANCE_WEIGHT * max(0.0, distance - step),
+                           distance, h))
         scored.sort()
-        return [h for _, h in scored[: self.settings.holds_per_limb]]
+        return [h for _, _, h in scored[: self.settings.holds_per_limb]]
 
     def _expand(self, node: _Node, deadline: float) -> Iterator[_Node]:
         """Children of ``node``, one at a time (the search pulls them lazily)."""
