@@ -37,6 +37,11 @@ DEFAULT_RESOLUTION: float = 0.05
 CONSTRAINT_TOLERANCE: float = 1e-5
 """Closure tolerance (m) OMPL's projection must reach."""
 
+DENSIFY_CONTRACTION: float = 0.75
+"""In :func:`densify`, each half of a split segment must be at most this fraction
+(dimensionless) of the segment (0.5 on a flat manifold): the splits then shrink geometrically,
+and a segment whose midpoint projects far away fails instead of splitting without end."""
+
 PLANNERS = ("KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1")
 """OMPL geometric planners one-step planning may use."""
 
@@ -91,24 +96,24 @@ def _distance(kin: StanceKinematics, a: np.ndarray, b: np.ndarray) -> float:
 def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
             ) -> list[np.ndarray] | None:
     """The path with extra on-manifold states so that consecutive ones are at most
-    ``resolution`` apart (:func:`planner.plan.configuration_distance`)."""
+    ``resolution`` apart (:func:`planner.plan.configuration_distance`), or ``None`` when a
+    midpoint does not project (or not between its ends: :data:`DENSIFY_CONTRACTION`)."""
     from robots import project_to_manifold
 
     out = [path[0]]
     stack = list(reversed(path[1:]))
-    depth = 0
     while stack:
         b = stack[-1]
         a = out[-1]
-        if _distance(kin, a, b) <= resolution:
+        d = _distance(kin, a, b)
+        if d <= resolution:
             out.append(stack.pop())
-            depth = 0
             continue
-        depth += 1
-        if depth > 30:
-            return None
         mid = project_to_manifold(kin, 0.5 * (a + b), tolerance=CONSTRAINT_TOLERANCE)
-        if not mid.success:
+        if not mid.success or max(_distance(kin, a, mid.x),
+                                  _distance(kin, mid.x, b)) > DENSIFY_CONTRACTION * d:
+            # The manifold bends away between a and b (another branch of the inverse
+            # kinematics, say): no short path joins them here.
             return None
         stack.append(mid.x)
     return out

@@ -27,6 +27,7 @@ from equilibrium import SolverError, Stance, TestSampleCache
 from equilibrium.polygons import clip_half_plane
 from robots import (
     CollisionChecker,
+    Hold,
     Scenario,
     StanceKinematics,
     candidate_holds,
@@ -99,6 +100,8 @@ class SearchStats:
     one_step_failures: int = 0
     restarts: int = 0
     swing_waypoint_paths: int = 0
+    swing_line_paths: int = 0
+    """Swings whose flight went along the task-space segment (no OMPL)."""
     goal_approaches: int = 0
     """Plans ended by a move of the CM into the goal within the last stance."""
     lazy_edges_planned: int = 0
@@ -222,7 +225,8 @@ class StancePlanner(TransitionSampling):
                a: np.ndarray, b: np.ndarray, deadline: float) -> list[np.ndarray] | None:
         """A one-step path in ``contacts`` from a to b while ``limb`` swings from ``lift_off``
         (or from the air) to ``touch_down``: the direct path, else through lifted waypoints
-        (straight lift-off and touch-down, OMPL in between), else OMPL from a to b. The
+        (straight lift-off and touch-down; in between the feature along the straight segment,
+        :meth:`_swing_line`, else OMPL), else OMPL from a to b. The
         caller holds :meth:`StanceValidity.swinging` for the limb."""
         validity, kin = self.validity(contacts), self.kinematics(contacts)
         t0 = time.perf_counter()
@@ -238,17 +242,32 @@ class StancePlanner(TransitionSampling):
         z_down = self.terrain.hold(touch_down).position[2]
         z_off = z_down if lift_off is None else self.terrain.hold(lift_off).position[2]
         waypoints = [a]
+        lift: Hold | None = None
         if lift_off is not None:
-            lifted = self._lifted(contacts, limb, lift_off, a, max(0.0, z_down - z_off))
+            lifted = self._lift(contacts, limb, lift_off, a, max(0.0, z_down - z_off))
             if lifted is not None:
-                waypoints.append(lifted)
-        landing = self._lifted(contacts, limb, touch_down, b, max(0.0, z_off - z_down))
+                lift = lifted[0]
+                waypoints.append(lifted[1])
+        landed = None
+        if lift_off is None or lift is not None:
+            landed = self._lift(contacts, limb, touch_down, b, max(0.0, z_off - z_down))
+        land, landing = (None, None) if landed is None else landed
         self.stats.time_sampling += time.perf_counter() - t0
-        if landing is not None and len(waypoints) + (lift_off is None) == 2:
+        if landing is not None:
             waypoints += [landing, b]
             path: list[np.ndarray] = [a]
-            for u, v in itertools.pairwise(waypoints):
-                part = self._one_step(contacts, u, v, deadline)
+            for k, (u, v) in enumerate(itertools.pairwise(waypoints)):
+                part = None
+                if k == 1 and lift is not None and land is not None:
+                    # Through the air: the feature along the segment between the two lifted
+                    # holds, else OMPL.
+                    t0 = time.perf_counter()
+                    part = self._swing_line(contacts, limb, lift, land, u, v)
+                    self.stats.time_one_step += time.perf_counter() - t0
+                    if part is not None:
+                        self.stats.swing_line_paths += 1
+                if part is None:
+                    part = self._one_step(contacts, u, v, deadline)
                 if part is None:
                     break
                 path += part[1:]

@@ -6,7 +6,8 @@ the way the support region suggests: CM targets inside the inner polygon that th
 TEST-SAMPLE cache already holds (Fig. 7's polygons, refined only as queries needed them),
 reached by inverse kinematics with a CM task (:func:`robots.project_to_manifold`); random
 configurations on the manifold are the fallback. A swinging limb's lift-off and touch-down go
-through *lifted* configurations, its contact feature :func:`swing_clearance` off the hold.
+through *lifted* configurations, its contact feature :func:`swing_clearance` off the hold, and
+between them along a straight segment in task space (:meth:`TransitionSampling._swing_line`).
 
 :class:`TransitionSampling` holds these methods for :class:`planner.StancePlanner`, which
 provides the per-stance objects (kinematics, validity, guide caches), the random generator,
@@ -31,6 +32,7 @@ from robots import (
     sample_on_manifold,
 )
 
+from .one_step import densify
 from .profile import Stage
 from .validity import StanceValidity
 
@@ -50,6 +52,11 @@ SWING_CLEARANCE_RADII: float = 3.0
 
 SWING_CLEARANCE_REACH: float = 0.1
 """... and at least this fraction (dimensionless) of the limb's reach."""
+
+SWING_SPACING_REACH: float = 0.1
+"""Spacing of a task-space swing's waypoints (:meth:`TransitionSampling._swing_line`), as a
+fraction (dimensionless) of the limb's reach: between two of them the path is interpolated in
+joint space, so the feature strays from the segment by a fraction of this."""
 
 
 def swing_clearance(robot: Robot, limb: str) -> float:
@@ -153,26 +160,78 @@ class TransitionSampling:
             profile.exit()
             self.stats.time_sampling += time.perf_counter() - t0
 
-    def _lifted(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray,
-                rise: float = 0.0) -> np.ndarray | None:
-        """A configuration of ``contacts`` (``limb`` free) near x with ``limb``'s contact
-        feature :func:`swing_clearance` away from ``hold``, along the mean of the hold's normal
-        and the direction from the hold to the robot's base, and ``rise`` (m) higher, valid for
-        ``contacts``."""
+    def _lifted_hold(self, limb: str, hold: int, x: np.ndarray, rise: float = 0.0,
+                     toward_base: bool = True) -> Hold:
+        """A virtual hold :func:`swing_clearance` off ``hold`` for ``limb``'s contact feature,
+        along the mean of the hold's normal and the direction from the hold to the robot's
+        base at x (``toward_base``; else along the normal), and ``rise`` (m) higher; the
+        hold's normal, friction and heading."""
         h = self.terrain.hold(hold)
-        up = h.nu + _unit(x[:3] - h.r)
+        up = h.nu + _unit(x[:3] - h.r) if toward_base else h.nu
         up = _unit(up) if np.linalg.norm(up) > 1e-9 else h.nu
         lifted = h.r + swing_clearance(self.robot, limb) * up + np.array([0.0, 0.0, rise])
-        virtual = Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
-                       h.friction, yaw=h.yaw, name="lifted")
-        terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
+        return Hold((float(lifted[0]), float(lifted[1]), float(lifted[2])), h.normal,
+                    h.friction, yaw=h.yaw, name="lifted")
+
+    def _lift(self, contacts: Contacts, limb: str, hold: int, x: np.ndarray, rise: float
+              ) -> tuple[Hold, np.ndarray] | None:
+        """A lifted waypoint near x: its virtual hold and configuration (valid for
+        ``contacts``). Off the hold towards the base first (out of a wall, say), else
+        straight along the hold's normal (towards the base can drive a foot into the riser of
+        the step ahead)."""
         check = self.validity(contacts)
+        for toward_base in (True, False):
+            virtual = self._lifted_hold(limb, hold, x, rise, toward_base)
+            y = self._on_virtual_hold(contacts, limb, virtual, x, check)
+            if y is not None:
+                return virtual, y
+        return None
+
+    def _on_virtual_hold(self, contacts: Contacts, limb: str, virtual: Hold, x: np.ndarray,
+                         check: StanceValidity) -> np.ndarray | None:
+        """A configuration of ``contacts`` near x with ``limb``'s feature on ``virtual`` (a
+        hold that is not the terrain's: the feature in the air), valid for ``check``. The CM
+        is held where it is at x (a secondary task): x is in equilibrium on ``contacts``, and
+        a swinging leg's mass would otherwise carry the CM out of their region."""
+        terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
+        kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
+        with Stage(check.profile, "projection"):
+            res = project_to_manifold(kin, x, com_target=kin.com(x)[:2], posture=x,
+                                      posture_gain=0.05, max_iterations=80)
+        if not res.success or not check(res.x):
+            return None
+        return res.x
+
+    def _swing_line(self, contacts: Contacts, limb: str, start: Hold, end: Hold,
+                    x_start: np.ndarray, x_end: np.ndarray) -> list[np.ndarray] | None:
+        """A path of ``contacts`` (``limb`` free) from x_start (its feature on the virtual hold
+        ``start``) to x_end (on ``end``) with the feature carried along the straight segment
+        between them: waypoints on virtual holds every SWING_SPACING_REACH of the limb's reach
+        (normal and heading interpolated, so a sole turns gradually), each projected from the
+        previous one, then densified on the stance manifold and every state checked. The
+        task-space swing of legged locomotion; ``None`` when a waypoint or a state fails (the
+        caller then asks OMPL)."""
+        check = self.validity(contacts)
+        p0, p1 = start.r, end.r
+        spacing = SWING_SPACING_REACH * self.robot.limb_reach[limb]
+        n = max(1, int(np.ceil(float(np.linalg.norm(p1 - p0)) / spacing)))
+        turn = float(np.angle(np.exp(1j * (end.yaw - start.yaw))))  # wrapped to (−π, π]
+        path = [x_start]
         with Stage(check.profile, "sampling"):
-            kin = StanceKinematics(self.robot, terrain,
-                                   {**contacts, limb: len(self.terrain.holds)})
-            with Stage(check.profile, "projection"):
-                res = project_to_manifold(kin, x, posture=x, posture_gain=0.05,
-                                          max_iterations=80)
-            if not res.success or not check(res.x):
-                return None
-            return res.x
+            for k in range(1, n):
+                s = k / n
+                p = p0 + s * (p1 - p0)
+                normal = _unit((1.0 - s) * start.nu + s * end.nu)
+                virtual = Hold((float(p[0]), float(p[1]), float(p[2])),
+                               (float(normal[0]), float(normal[1]), float(normal[2])),
+                               start.friction, yaw=start.yaw + s * turn, name="swing")
+                x = self._on_virtual_hold(contacts, limb, virtual, path[-1], check)
+                if x is None:
+                    return None
+                path.append(x)
+        path.append(x_end)
+        with Stage(check.profile, "projection"):
+            dense = densify(self.kinematics(contacts), path, self.settings.resolution)
+        if dense is None or not all(check(x) for x in dense[1:-1]):
+            return None
+        return dense

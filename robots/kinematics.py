@@ -43,13 +43,16 @@ MAX_STEP: float = 0.3
 """Largest change of any coordinate in one Newton step (m or rad)."""
 
 STALL_WINDOW: int = 10
-"""Iterations over which :func:`project_to_manifold`'s CM task, and with secondary tasks its
-contacts' error, must make progress ..."""
+"""Iterations over which :func:`project_to_manifold`'s CM task, and its contacts' error, must
+make progress ..."""
 
 STALL_DECREASE: float = 0.5
-"""... by at least this fraction of its error (it converges geometrically at ``com_weight``
-per iteration, 97 % in ten at 0.3, when nothing stops it), or the target is given up and the
-contacts polished alone."""
+"""... by at least this fraction of its error (the CM task converges geometrically at
+``com_weight`` per iteration, 97 % in ten at 0.3, and the contacts' Newton steps faster, when
+nothing stops them), or the CM target is given up and the contacts polished alone, and
+contacts that stall alone fail: a hold out of reach (Newton then settles at the least-squares
+posture) used to cost the full iteration budget, 90 iterations per failed transition sample on
+TALOS's stairs."""
 
 
 @dataclass(frozen=True)
@@ -291,7 +294,7 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
             com_done = com_errors[-1] < COM_TOLERANCE
         if err <= tolerance and com_done:
             return ProjectionResult(True, x, it, err)
-        if it == max_iterations or _stalled(com_errors) or (secondary and _stalled(errors)):
+        if it == max_iterations or _stalled(com_errors) or _stalled(errors):
             break
         # Joints at a limit that the step would push further out are frozen (their columns
         # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
@@ -327,7 +330,7 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
         polished = project_to_manifold(kin, x, tolerance=tolerance, max_iterations=max_iterations)
         polished.iterations += it
         return polished
-    return ProjectionResult(False, x, max_iterations, err)
+    return ProjectionResult(False, x, it, err)
 
 
 def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -258,3 +259,101 @@ def test_a_lazy_edge_that_cannot_be_planned_drops_its_child():
     ok = _Node(dict(scenario.start_stance), parent.x, 1, parent, [], lambda: steps)
     assert planner._resolve(ok) and ok.steps == steps and ok.pending is None
     assert planner.stats.lazy_edges_planned == 1
+
+
+def test_candidate_holds_rank_progress_within_a_typical_step_first():
+    """ANYmal on its stairs, footholds every 10 cm: the first candidate for a front foot is a
+    step of about a typical step towards the goal, not the nearest hold; every candidate within
+    a typical step ranks by the progress of the stance's holds alone."""
+    from planner.heuristic import typical_step
+
+    sc = load_scenario("anymal-stairs")
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=0)
+    limb = "lf"
+    here = robot.limb_positions(q0)[limb]
+    step = typical_step(robot, limb)
+    holds = planner._ordered_holds(q0, limb, sc.start_stance)
+    positions = np.array([sc.terrain.hold(h).r for h in holds])
+    distance = np.linalg.norm(positions - here, axis=1)
+    nearest = min(np.linalg.norm(sc.terrain.hold(h).r - here)
+                  for h in range(len(sc.terrain.holds)) if h not in sc.start_stance.values())
+    assert distance[0] > 1.5 * nearest  # not the nearest hold
+    assert distance[0] <= step + 1e-9
+    assert positions[0][0] > here[0]  # towards the goal (+x)
+    # Within a typical step the order follows the progress of the holds' centroid.
+    others = [sc.terrain.hold(h).r for k, h in sc.start_stance.items() if k != limb]
+    gap = [max(0.6 - float(np.mean([*others, p], axis=0)[0]), 0.0)
+           for p in positions[distance <= step]]
+    assert gap == sorted(gap) or np.allclose(np.diff(gap)[np.diff(gap) < 0], 0, atol=0.02)
+
+
+def test_a_swing_line_carries_the_foot_along_the_segment_and_every_state_is_valid():
+    """The task-space swing between two lifted holds: every state valid for the three
+    standing feet (equilibrium, collisions, limits), on their manifold, at most the resolution
+    apart, and the swinging foot within a fraction of the waypoint spacing of the segment."""
+    from planner.transitions import SWING_SPACING_REACH
+
+    sc = load_scenario("anymal-slope")
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=0)
+    limb = "lf"
+    rest = {k: v for k, v in sc.start_stance.items() if k != limb}
+    x0 = robot.to_x(q0)
+    check = planner.validity(rest)
+    t1 = x0 if check(x0) else planner._sample(planner.kinematics(sc.start_stance), x0, check,
+                                              rest)
+    assert t1 is not None
+    target = planner._ordered_holds(robot.to_q(t1), limb, sc.start_stance)[0]
+    with check.swinging(limb, [sc.start_stance[limb], target]):
+        lift = planner._lifted_hold(limb, sc.start_stance[limb], t1)
+        land = planner._lifted_hold(limb, target, t1)
+        a = planner._on_virtual_hold(rest, limb, lift, t1, check)
+        assert a is not None
+        b = planner._on_virtual_hold(rest, limb, land, a, check)
+        assert b is not None
+        path = planner._swing_line(rest, limb, lift, land, a, b)
+        assert path is not None
+        assert all(check(x) for x in path)
+    kin = planner.kinematics(rest)
+    assert max(float(np.max(np.abs(kin.residual(x)))) for x in path) < 1e-4
+    from planner.plan import configuration_distance
+    assert max(configuration_distance(robot.to_q(u), robot.to_q(v))
+               for u, v in itertools.pairwise(path)) <= planner.settings.resolution
+    p0, p1 = lift.r, land.r
+    u = (p1 - p0) / np.linalg.norm(p1 - p0)
+    off = []
+    for x in path:
+        p = robot.limb_positions(robot.to_q(x))[limb] - p0
+        off.append(float(np.linalg.norm(p - (p @ u) * u)))
+    assert max(off) < SWING_SPACING_REACH * robot.limb_reach[limb]
+
+
+def test_densify_joins_a_smooth_segment_with_few_splits():
+    """The contraction rule (each half of a split at most DENSIFY_CONTRACTION of it) keeps
+    smooth segments: a 20 cm shift of the body on the stance manifold densifies into states
+    on the manifold, at most the resolution apart, about as many as a straight line needs."""
+    from planner.one_step import densify
+    from planner.plan import configuration_distance
+
+    sc = load_scenario("anymal-slope")
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=0)
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    kin = planner.kinematics(sc.start_stance)
+    x0 = robot.to_x(q0)
+    shifted = x0.copy()
+    shifted[0] += 0.1
+    shifted[2] -= 0.05
+    x1 = project_to_manifold(kin, shifted)
+    assert x1.success
+    path = densify(kin, [x0, x1.x], 0.05)
+    assert path is not None
+    steps = [configuration_distance(robot.to_q(u), robot.to_q(v))
+             for u, v in itertools.pairwise(path)]
+    assert max(steps) <= 0.05
+    total = configuration_distance(robot.to_q(x0), robot.to_q(x1.x))
+    assert len(path) <= 4 * total / 0.05 + 2
+    assert all(float(np.max(np.abs(kin.residual(x)))) < 1e-4 for x in path)
