@@ -12,9 +12,10 @@ Stages (:data:`STAGES`):
 - ``sampling``: transition sampling's own work (CM targets from the guiding caches, virtual
   holds of lifted configurations);
 - ``ik``: inverse kinematics with a CM target (:func:`robots.project_to_manifold` with
-  secondary tasks, including its final polish of the contacts);
+  secondary tasks, including its final polish of the contacts): transition samples, and
+  lifted and swing waypoints (which hold the CM where it is);
 - ``projection``: projections onto a stance manifold with no other task (random samples,
-  lifted waypoints, on-manifold interpolation and densification);
+  on-manifold interpolation and densification);
 - ``ompl_closure``: the closure function and Jacobian (Python, Pinocchio) that OMPL's own
   projections and atlas charts call;
 - ``ompl``: OMPL itself (atlas charts, the planner, path simplification) and the Python glue

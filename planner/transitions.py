@@ -195,7 +195,7 @@ class TransitionSampling:
         a swinging leg's mass would otherwise carry the CM out of their region."""
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
         kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
-        with Stage(check.profile, "projection"):
+        with Stage(check.profile, "ik"):
             res = project_to_manifold(kin, x, com_target=kin.com(x)[:2], posture=x,
                                       posture_gain=0.05, max_iterations=80)
         if not res.success or not check(res.x):
