@@ -59,6 +59,11 @@ fraction (dimensionless) of the limb's reach: between two of them the path is in
 joint space, so the feature strays from the segment by a fraction of this."""
 
 
+LIFT_RISE_FRACTIONS: tuple[float, ...] = (1.0, 0.5, 0.0)
+"""Fractions (dimensionless) of the height difference between a swing's two holds at which a
+lifted waypoint is tried in turn, the whole difference first (:meth:`TransitionSampling._lift`)."""
+
+
 def swing_clearance(robot: Robot, limb: str) -> float:
     """How far (m) a swinging limb's feature is lifted off a hold before it moves on: the
     larger of SWING_CLEARANCE_RADII foot radii and SWING_CLEARANCE_REACH of its reach."""
@@ -178,25 +183,37 @@ class TransitionSampling:
         """A lifted waypoint near x: its virtual hold and configuration (valid for
         ``contacts``). Off the hold towards the base first (out of a wall, say), else
         straight along the hold's normal (towards the base can drive a foot into the riser of
-        the step ahead)."""
+        the step ahead); each as high as ``rise`` asks, else at LIFT_RISE_FRACTIONS of it (a
+        leg whose other feet stay put may not reach a whole step's height above its own hold:
+        the swing then climbs between the waypoints, :meth:`_swing_line`)."""
         check = self.validity(contacts)
-        for toward_base in (True, False):
-            virtual = self._lifted_hold(limb, hold, x, rise, toward_base)
-            y = self._on_virtual_hold(contacts, limb, virtual, x, check)
-            if y is not None:
-                return virtual, y
+        rises = [rise] if rise <= 0.0 else [f * rise for f in LIFT_RISE_FRACTIONS]
+        # The posture pulled towards: x's own, else the robot's reference joints (at x's base):
+        # lifting a humanoid's foot from a narrow posture swings its thigh into the other.
+        reference = x.copy()
+        reference[6:] = self.robot.to_x(self.robot.q_ref)[6:]
+        for r in rises:
+            for posture in (x, reference):
+                for toward_base in (True, False):
+                    virtual = self._lifted_hold(limb, hold, x, r, toward_base)
+                    y = self._on_virtual_hold(contacts, limb, virtual, x, check, posture)
+                    if y is not None:
+                        return virtual, y
         return None
 
     def _on_virtual_hold(self, contacts: Contacts, limb: str, virtual: Hold, x: np.ndarray,
-                         check: StanceValidity) -> np.ndarray | None:
+                         check: StanceValidity, posture: np.ndarray | None = None
+                         ) -> np.ndarray | None:
         """A configuration of ``contacts`` near x with ``limb``'s feature on ``virtual`` (a
         hold that is not the terrain's: the feature in the air), valid for ``check``. The CM
         is held where it is at x (a secondary task): x is in equilibrium on ``contacts``, and
-        a swinging leg's mass would otherwise carry the CM out of their region."""
+        a swinging leg's mass would otherwise carry the CM out of their region. The null space
+        pulls towards ``posture`` (x itself by default)."""
         terrain = Terrain(self.terrain.holds + (virtual,), self.terrain.boxes)
         kin = StanceKinematics(self.robot, terrain, {**contacts, limb: len(self.terrain.holds)})
         with Stage(check.profile, "ik"):
-            res = project_to_manifold(kin, x, com_target=kin.com(x)[:2], posture=x,
+            res = project_to_manifold(kin, x, com_target=kin.com(x)[:2],
+                                      posture=x if posture is None else posture,
                                       posture_gain=0.05, max_iterations=80)
         if not res.success or not check(res.x):
             return None
@@ -205,26 +222,47 @@ class TransitionSampling:
     def _swing_line(self, contacts: Contacts, limb: str, start: Hold, end: Hold,
                     x_start: np.ndarray, x_end: np.ndarray) -> list[np.ndarray] | None:
         """A path of ``contacts`` (``limb`` free) from x_start (its feature on the virtual hold
-        ``start``) to x_end (on ``end``) with the feature carried along the straight segment
-        between them: waypoints on virtual holds every SWING_SPACING_REACH of the limb's reach
-        (normal and heading interpolated, so a sole turns gradually), each projected from the
-        previous one, then densified on the stance manifold and every state checked. The
-        task-space swing of legged locomotion; ``None`` when a waypoint or a state fails (the
-        caller then asks OMPL)."""
+        ``start``) to x_end (on ``end``) with the feature carried through the air in task
+        space: along the straight segment between them, else, when the two are at different
+        heights, over the polyline that first rises (or last descends) to the higher one's
+        height at the middle of the way (clearing a step's nose when the lower waypoint could
+        not be lifted to the higher one's height). ``None`` when no path is valid (the caller
+        then asks OMPL)."""
+        path = self._swing_polyline(contacts, limb, [start, end], x_start, x_end)
+        if path is not None or abs(float(end.r[2] - start.r[2])) < 1e-9:
+            return path
+        middle = 0.5 * (start.r + end.r)
+        middle[2] = max(float(start.r[2]), float(end.r[2]))
+        apex = _hold_between(start, end, 0.5, middle, name="apex")
+        return self._swing_polyline(contacts, limb, [start, apex, end], x_start, x_end)
+
+    def _swing_polyline(self, contacts: Contacts, limb: str, corners: list[Hold],
+                        x_start: np.ndarray, x_end: np.ndarray) -> list[np.ndarray] | None:
+        """A path of ``contacts`` (``limb`` free) from x_start (its feature on the virtual hold
+        ``corners[0]``) to x_end (on ``corners[-1]``) with the feature carried along the
+        polyline through the corners: waypoints on virtual holds every SWING_SPACING_REACH of
+        the limb's reach (normal and heading interpolated by arc length, so a sole turns
+        gradually), each projected from the previous one, then densified on the stance
+        manifold and every state checked. The task-space swing of legged locomotion; ``None``
+        when a waypoint or a state fails."""
         check = self.validity(contacts)
-        p0, p1 = start.r, end.r
+        start, end = corners[0], corners[-1]
         spacing = SWING_SPACING_REACH * self.robot.limb_reach[limb]
-        n = max(1, int(np.ceil(float(np.linalg.norm(p1 - p0)) / spacing)))
-        turn = float(np.angle(np.exp(1j * (end.yaw - start.yaw))))  # wrapped to (−π, π]
+        lengths = [float(np.linalg.norm(v.r - u.r)) for u, v in zip(corners, corners[1:])]
+        total = sum(lengths)
+        points: list[tuple[np.ndarray, float]] = []  # (position, arc-length fraction)
+        done = 0.0
+        for (u, v), length in zip(zip(corners, corners[1:]), lengths):
+            n = max(1, int(np.ceil(length / spacing)))
+            for k in range(1, n + 1):
+                points.append((u.r + (k / n) * (v.r - u.r),
+                               (done + length * k / n) / total if total > 0 else 1.0))
+            done += length
+        points = points[:-1]  # the last is the end, where x_end already is
         path = [x_start]
         with Stage(check.profile, "sampling"):
-            for k in range(1, n):
-                s = k / n
-                p = p0 + s * (p1 - p0)
-                normal = _unit((1.0 - s) * start.nu + s * end.nu)
-                virtual = Hold((float(p[0]), float(p[1]), float(p[2])),
-                               (float(normal[0]), float(normal[1]), float(normal[2])),
-                               start.friction, yaw=start.yaw + s * turn, name="swing")
+            for p, s in points:
+                virtual = _hold_between(start, end, s, p, name="swing")
                 x = self._on_virtual_hold(contacts, limb, virtual, path[-1], check)
                 if x is None:
                     return None
@@ -235,3 +273,13 @@ class TransitionSampling:
         if dense is None or not all(check(x) for x in dense[1:-1]):
             return None
         return dense
+
+
+def _hold_between(start: Hold, end: Hold, s: float, p: np.ndarray, name: str) -> Hold:
+    """A virtual hold at p with the normal and heading a fraction s of the way from
+    ``start``'s to ``end``'s (the heading along the shorter turn), ``start``'s friction."""
+    normal = _unit((1.0 - s) * start.nu + s * end.nu)
+    turn = float(np.angle(np.exp(1j * (end.yaw - start.yaw))))  # wrapped to (−π, π]
+    return Hold((float(p[0]), float(p[1]), float(p[2])),
+                (float(normal[0]), float(normal[1]), float(normal[2])),
+                start.friction, yaw=start.yaw + s * turn, name=name)

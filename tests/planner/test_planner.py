@@ -331,6 +331,69 @@ def test_a_swing_line_carries_the_foot_along_the_segment_and_every_state_is_vali
     assert max(off) < SWING_SPACING_REACH * robot.limb_reach[limb]
 
 
+def _anymal_stairs_front_foot():
+    sc = load_scenario("anymal-stairs")
+    planner = StancePlanner(sc, PlannerSettings(seed=1))
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=1)
+    limb = "rf"
+    rest = {k: v for k, v in sc.start_stance.items() if k != limb}
+    return sc, planner, robot, robot.to_x(q0), limb, rest
+
+
+def test_a_lifted_waypoint_out_of_reach_falls_back_to_a_lower_one():
+    """A rise the leg cannot reach with its other feet planted (three times its reach above
+    the hold) gives a waypoint at a lower fraction of it (LIFT_RISE_FRACTIONS), the foot still
+    lifted off its hold, valid and on the three feet's manifold; a single height gave none."""
+    from planner.transitions import LIFT_RISE_FRACTIONS, swing_clearance
+
+    sc, planner, robot, x0, limb, rest = _anymal_stairs_front_foot()
+    hold = sc.start_stance[limb]
+    check = planner.validity(rest)
+    rise = 3.0 * robot.limb_reach[limb]
+    with check.swinging(limb, [hold]):
+        assert check(x0)
+        for toward_base in (True, False):
+            virtual = planner._lifted_hold(limb, hold, x0, rise, toward_base)
+            assert planner._on_virtual_hold(rest, limb, virtual, x0, check) is None
+        lifted = planner._lift(rest, limb, hold, x0, rise)
+        assert lifted is not None
+        virtual, x = lifted
+        assert check(x)
+    h = sc.terrain.hold(hold)
+    height = float((virtual.r - h.r) @ h.nu)
+    assert swing_clearance(robot, limb) * 0.5 < height < rise * max(
+        f for f in LIFT_RISE_FRACTIONS if f < 1.0) + swing_clearance(robot, limb) + 1e-9
+    foot = robot.limb_positions(robot.to_q(x))[limb]
+    assert float((foot - h.r) @ h.nu) > 0.5 * swing_clearance(robot, limb)
+    assert float(np.max(np.abs(planner.kinematics(rest).residual(x)))) < 1e-4
+
+
+def test_a_swing_up_a_step_climbs_over_the_nose_when_the_straight_segment_cannot():
+    """From a waypoint lifted only its clearance off the landing to one above a hold on the
+    first step, the straight segment cuts the step's nose; the swing line then rises to the
+    higher waypoint's height midway: every state valid, and the foot above the tread (z ≥
+    0.15 m) wherever it is over the step (x ≥ 0)."""
+    sc, planner, robot, x0, limb, rest = _anymal_stairs_front_foot()
+    off = sc.start_stance[limb]
+    hold = next(i for i, h in enumerate(sc.terrain.holds) if h.name == "s1_1_2")
+    check = planner.validity(rest)
+    with check.swinging(limb, [off, hold]):
+        lift = planner._lift(rest, limb, off, x0, 0.0)
+        assert lift is not None
+        new = {**rest, limb: hold}
+        t2 = planner._sample(planner.kinematics(new), x0, check, rest, keep_cm=True)
+        assert t2 is not None
+        land = planner._lift(rest, limb, hold, t2, 0.0)
+        assert land is not None
+        assert planner._swing_polyline(rest, limb, [lift[0], land[0]], lift[1], land[1]) is None
+        path = planner._swing_line(rest, limb, lift[0], land[0], lift[1], land[1])
+        assert path is not None
+        assert all(check(x) for x in path)
+    feet = np.array([robot.limb_positions(robot.to_q(x))[limb] for x in path])
+    assert np.all(feet[feet[:, 0] >= 0.0][:, 2] >= 0.15)
+
+
 def test_densify_joins_a_smooth_segment_with_few_splits():
     """The contraction rule (each half of a split at most DENSIFY_CONTRACTION of it) keeps
     smooth segments: a 20 cm shift of the body on the stance manifold densifies into states
