@@ -16,6 +16,7 @@ the settings and the statistics they use.
 
 from __future__ import annotations
 
+import itertools
 import time
 from typing import TYPE_CHECKING
 
@@ -248,11 +249,11 @@ class TransitionSampling:
         check = self.validity(contacts)
         start, end = corners[0], corners[-1]
         spacing = SWING_SPACING_REACH * self.robot.limb_reach[limb]
-        lengths = [float(np.linalg.norm(v.r - u.r)) for u, v in zip(corners, corners[1:])]
+        lengths = [float(np.linalg.norm(v.r - u.r)) for u, v in itertools.pairwise(corners)]
         total = sum(lengths)
         points: list[tuple[np.ndarray, float]] = []  # (position, arc-length fraction)
         done = 0.0
-        for (u, v), length in zip(zip(corners, corners[1:]), lengths):
+        for (u, v), length in zip(itertools.pairwise(corners), lengths, strict=True):
             n = max(1, int(np.ceil(length / spacing)))
             for k in range(1, n + 1):
                 points.append((u.r + (k / n) * (v.r - u.r),
