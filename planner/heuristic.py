@@ -55,9 +55,13 @@ class GoalHeuristic:
     :func:`typical_advance` of the robot). The estimate blends the configuration's CM with
     the CM the stance itself suggests (``stance_weight`` of the latter): each limb that stood
     in the start stance votes for its hold plus the offset from its start hold to the start CM
-    (:meth:`anchor`). A node's configuration keeps the CM where the last transition left it,
+    (:meth:`anchor`), and the stance suggests the vote of the limb that lags most (farthest
+    from the goal). A node's configuration keeps the CM where the last transition left it,
     so without the stance's vote a foot step forward and a step sideways look alike until a
-    later transition moves the CM. For a hold goal: the distance from the limb's end-effector
+    later transition moves the CM. The laggard's vote, not the mean, because every limb must
+    come along: with the mean a stance with one foot far ahead looked half-way there, and the
+    search spent its time on split stances the trailing limb could not leave (TALOS with one
+    foot on the top step, the other on the landing). For a hold goal: the distance from the limb's end-effector
     to the goal hold divided by ``advance``, plus 1 while the limb is not on it. ``weight``
     multiplies h in f = g + weight·h (weight > 1: greedier).
     """
@@ -82,15 +86,20 @@ class GoalHeuristic:
                  if limb in self._offsets]
         if not votes or self.stance_weight <= 0:
             return com
-        return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
+        if self.goal.kind != "cm":
+            return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
+        laggard = max(votes, key=self._gap)
+        return (1.0 - self.stance_weight) * com + self.stance_weight * laggard
+
+    def _gap(self, point: np.ndarray) -> float:
+        """Distance (m) from a point to the CM goal's box."""
+        lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
+        return float(np.linalg.norm(np.maximum(lo - point, 0.0) + np.maximum(point - hi, 0.0)))
 
     def __call__(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray) -> float:
         advance = self.advance if self.advance is not None else typical_advance(robot)
         if self.goal.kind == "cm":
-            com = self.estimated_com(robot, terrain, contacts, q)
-            lo, hi = np.array(self.goal.cm_min), np.array(self.goal.cm_max)
-            gap = np.maximum(lo - com, 0.0) + np.maximum(com - hi, 0.0)
-            return float(np.linalg.norm(gap)) / advance
+            return self._gap(self.estimated_com(robot, terrain, contacts, q)) / advance
         assert self.goal.limb is not None and self.goal.hold is not None
         if contacts.get(self.goal.limb) == self.goal.hold:
             return 0.0

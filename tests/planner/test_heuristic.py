@@ -38,12 +38,46 @@ def test_a_step_towards_the_goal_counts_before_the_cm_follows(walk):
                  if i not in sc.start_stance.values())
     stepped = {**sc.start_stance, limb: int(ahead)}
     assert h(robot, terrain, stepped, q) == pytest.approx(before)
-    # With the start recorded, the stance votes: the step forward lowers h at the same q,
-    # half of the step's share (two feet, stance weight 1/2).
+    # With the start recorded, the stance votes with its laggard: one foot ahead alone does
+    # not lower h at the same q (the other foot must still come along) ...
     h.anchor(robot, terrain, sc.start_stance, q)
     assert h(robot, terrain, sc.start_stance, q) == pytest.approx(before)
-    after = h(robot, terrain, stepped, q)
+    assert h(robot, terrain, stepped, q) == pytest.approx(before)
+    # ... the other foot's step does, by the stance's share (weight 1/2) of the laggard's.
+    other = "right_foot"
+    there = H[sc.start_stance[other]]
+    used = set(stepped.values())
+    ahead2 = next(i for i in np.argsort(np.linalg.norm(H - (there + [0.2, 0.0, 0.0]), axis=1))
+                  if i not in used)
+    both = {**stepped, other: int(ahead2)}
+    after = h(robot, terrain, both, q)
     assert after < before
     advance = typical_advance(robot)
-    dx = float(H[ahead][0] - here[0])
-    assert (before - after) * advance == pytest.approx(0.5 * dx / 2, rel=0.05)
+    dx = min(float(H[ahead][0] - here[0]), float(H[ahead2][0] - there[0]))
+    assert (before - after) * advance == pytest.approx(0.5 * dx, rel=0.05)
+
+
+def test_the_laggard_votes_for_the_stance():
+    """h is the gap of the blended CM estimate, whose stance part is the vote (hold plus its
+    start offset) farthest from the goal: moving any other limb ahead leaves it unchanged,
+    moving the laggard ahead lowers it."""
+    sc = load_scenario("hyq-flat-sparse")
+    q, _ = find_start_configuration(sc)
+    robot, terrain = sc.robot(), sc.terrain
+    h = GoalHeuristic(sc.goal)
+    h.anchor(robot, terrain, sc.start_stance, q)
+    H = np.array([hold.position for hold in terrain.holds])
+    base = h(robot, terrain, sc.start_stance, q)
+    direction = np.array([1.0, 0.0, 0.0])  # the goal: CM beyond x = 1.07 m
+    stance = dict(sc.start_stance)
+    values = []
+    for limb in sorted(stance):
+        here = H[stance[limb]]
+        used = set(stance.values())
+        ahead = next(i for i in np.argsort(np.linalg.norm(H - (here + 0.15 * direction), axis=1))
+                     if i not in used)
+        stance[limb] = int(ahead)
+        values.append(h(robot, terrain, stance, q))
+    # Until the last limb has stepped one of them lags where it stood.
+    assert values[:-1] == pytest.approx([base] * (len(values) - 1))
+    assert values[-1] < base
