@@ -61,9 +61,9 @@ class GoalHeuristic:
     later transition moves the CM. The laggard's vote, not the mean, because every limb must
     come along: with the mean a stance with one foot far ahead looked half-way there, and the
     search spent its time on split stances the trailing limb could not leave (TALOS with one
-    foot on the top step, the other on the landing). For a hold goal: the distance from the limb's end-effector
-    to the goal hold divided by ``advance``, plus 1 while the limb is not on it. ``weight``
-    multiplies h in f = g + weight·h (weight > 1: greedier).
+    foot on the top step, the other on the landing). For a hold goal: the distance from the
+    limb's end-effector to the goal hold divided by ``advance``, plus 1 while the limb is not
+    on it. ``weight`` multiplies h in f = g + weight·h (weight > 1: greedier).
     """
 
     goal: Goal
