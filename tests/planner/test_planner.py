@@ -289,19 +289,24 @@ def test_candidate_holds_rank_progress_within_a_typical_step_first():
     assert gap == sorted(gap) or np.allclose(np.diff(gap)[np.diff(gap) < 0], 0, atol=0.02)
 
 
+def _one_limb_free(name: str, seed: int, limb: str):
+    """A scenario's planner and start configuration (planner coordinates) at ``seed``, and its
+    start stance without ``limb``."""
+    sc = load_scenario(name)
+    planner = StancePlanner(sc, PlannerSettings(seed=seed))
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=seed)
+    rest = {k: v for k, v in sc.start_stance.items() if k != limb}
+    return sc, planner, robot, robot.to_x(q0), limb, rest
+
+
 def test_a_swing_line_carries_the_foot_along_the_segment_and_every_state_is_valid():
     """The task-space swing between two lifted holds: every state valid for the three
     standing feet (equilibrium, collisions, limits), on their manifold, at most the resolution
     apart, and the swinging foot within a fraction of the waypoint spacing of the segment."""
     from planner.transitions import SWING_SPACING_REACH
 
-    sc = load_scenario("anymal-slope")
-    planner = StancePlanner(sc, PlannerSettings(seed=0))
-    robot = sc.robot()
-    q0, _ = find_start_configuration(sc, seed=0)
-    limb = "lf"
-    rest = {k: v for k, v in sc.start_stance.items() if k != limb}
-    x0 = robot.to_x(q0)
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
     check = planner.validity(rest)
     t1 = x0 if check(x0) else planner._sample(planner.kinematics(sc.start_stance), x0, check,
                                               rest)
@@ -331,23 +336,13 @@ def test_a_swing_line_carries_the_foot_along_the_segment_and_every_state_is_vali
     assert max(off) < SWING_SPACING_REACH * robot.limb_reach[limb]
 
 
-def _anymal_stairs_front_foot():
-    sc = load_scenario("anymal-stairs")
-    planner = StancePlanner(sc, PlannerSettings(seed=1))
-    robot = sc.robot()
-    q0, _ = find_start_configuration(sc, seed=1)
-    limb = "rf"
-    rest = {k: v for k, v in sc.start_stance.items() if k != limb}
-    return sc, planner, robot, robot.to_x(q0), limb, rest
-
-
 def test_a_lifted_waypoint_out_of_reach_falls_back_to_a_lower_one():
     """A rise the leg cannot reach with its other feet planted (three times its reach above
     the hold) gives a waypoint at a lower fraction of it (LIFT_RISE_FRACTIONS), the foot still
     lifted off its hold, valid and on the three feet's manifold; a single height gave none."""
     from planner.transitions import LIFT_RISE_FRACTIONS, swing_clearance
 
-    sc, planner, robot, x0, limb, rest = _anymal_stairs_front_foot()
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
     hold = sc.start_stance[limb]
     check = planner.validity(rest)
     rise = 3.0 * robot.limb_reach[limb]
@@ -374,7 +369,7 @@ def test_a_swing_up_a_step_climbs_over_the_nose_when_the_straight_segment_cannot
     first step, the straight segment cuts the step's nose; the swing line then rises to the
     higher waypoint's height midway: every state valid, and the foot above the tread (z ≥
     0.15 m) wherever it is over the step (x ≥ 0)."""
-    sc, planner, robot, x0, limb, rest = _anymal_stairs_front_foot()
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
     off = sc.start_stance[limb]
     hold = next(i for i, h in enumerate(sc.terrain.holds) if h.name == "s1_1_2")
     check = planner.validity(rest)
