@@ -53,12 +53,13 @@ class GoalHeuristic:
     For a CM goal: the distance (m) from an estimate of the CM to the goal box divided by
     ``advance`` (m of CM progress one stance change typically makes; by default
     :func:`typical_advance` of the robot). The estimate blends the configuration's CM with
-    the CM the stance itself suggests (``stance_weight`` of the latter): each limb that stood
-    in the start stance votes for its hold plus the offset from its start hold to the start CM
-    (:meth:`anchor`), and the stance suggests the vote of the limb that lags most (farthest
-    from the goal). A node's configuration keeps the CM where the last transition left it,
-    so without the stance's vote a foot step forward and a step sideways look alike until a
-    later transition moves the CM. The laggard's vote, not the mean, because every limb must
+    the CM the stance itself suggests (``stance_weight`` of the latter): each standing limb
+    votes for its hold plus its offset to the start CM (from its start hold, or, for a limb
+    free at the start, from its end-effector there; :meth:`anchor`), and the stance suggests
+    the vote of the limb that lags most (farthest from the goal). A node's configuration
+    keeps the CM where the last transition left it, so without the stance's vote a foot step
+    forward and a step sideways look alike until a later transition moves the CM. The
+    laggard's vote, not the mean, because every limb must
     come along: with the mean a stance with one foot far ahead looked half-way there, and the
     search spent its time on split stances the trailing limb could not leave (TALOS with one
     foot on the top step, the other on the landing). For a hold goal: the distance from the
@@ -74,9 +75,12 @@ class GoalHeuristic:
 
     def anchor(self, robot: Robot, terrain: Terrain, contacts: Contacts, q: np.ndarray
                ) -> None:
-        """Record the start: each standing limb's offset from its hold to the CM."""
+        """Record the start: each limb's offset to the CM from its hold, or, for a free limb,
+        from its end-effector (a hand placed later then votes, and lags, like the feet)."""
         com = robot.com(q)
-        self._offsets = {limb: com - terrain.hold(h).r for limb, h in contacts.items()}
+        ends = robot.limb_positions(q)
+        self._offsets = {limb: com - (terrain.hold(contacts[limb]).r if limb in contacts
+                                      else ends[limb]) for limb in robot.limbs}
 
     def estimated_com(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray
                       ) -> np.ndarray:
@@ -90,6 +94,22 @@ class GoalHeuristic:
             return (1.0 - self.stance_weight) * com + self.stance_weight * np.mean(votes, axis=0)
         laggard = max(votes, key=self._gap)
         return (1.0 - self.stance_weight) * com + self.stance_weight * laggard
+
+    def lags(self, robot: Robot, terrain: Terrain, contacts: Contacts) -> dict[str, float]:
+        """How far (m) each standing limb's vote is from the goal: the CM goal's box, or the
+        goal hold. The search moves the limbs that lag most first (:meth:`StancePlanner.
+        _limb_order`)."""
+        out = {}
+        for limb, h in contacts.items():
+            if limb not in self._offsets:
+                continue
+            vote = terrain.hold(h).r + self._offsets[limb]
+            if self.goal.kind == "cm":
+                out[limb] = self._gap(vote)
+            else:
+                target = terrain.hold(self.goal.hold or 0).r
+                out[limb] = float(np.linalg.norm(vote - target))
+        return out
 
     def _gap(self, point: np.ndarray) -> float:
         """Distance (m) from a point to the CM goal's box."""

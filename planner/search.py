@@ -60,6 +60,11 @@ typical step a metre further then costs more than the centroid gains (it moves 1
 limb's advance, n limbs), and within it the holds are ordered by progress alone."""
 
 
+SPREAD_TOLERANCE: float = 1e-6
+"""Growth (m) of a stance's spread (:meth:`StancePlanner._spread`) below which it has not
+widened."""
+
+
 @dataclass
 class PlannerSettings:
     """Parameters of a search (all with defaults)."""
@@ -321,10 +326,12 @@ class StancePlanner(TransitionSampling):
             return node.contacts.get(goal.limb or "") == goal.hold
         return goal.reached_by_cm(self.robot.com(self.robot.to_q(node.x)))
 
-    def _ordered_holds(self, q: np.ndarray, limb: str, contacts: Contacts) -> list[int]:
+    def _ordered_holds(self, q: np.ndarray, limb: str, contacts: Contacts,
+                       widen: bool = True) -> list[int]:
         """Candidate holds for ``limb``: within reach, best first: most progress of the
         stance's holds towards the goal, less :data:`HOLD_DISTANCE_WEIGHT` times the distance
-        beyond a typical step; nearer first among equals."""
+        beyond a typical step; nearer first among equals. Unless ``widen``, none that takes
+        the limb further ahead of the laggard (:meth:`_widens`)."""
         used = set(contacts.values())
         cands = [h for h in candidate_holds(self.robot, self.terrain, q, limb, used)
                  if self.scenario.allowed(limb, h)]
@@ -334,6 +341,8 @@ class StancePlanner(TransitionSampling):
         for h in cands:
             new = {k: v for k, v in contacts.items() if k != limb}
             new[limb] = h
+            if not widen and self._widens(contacts, limb, new):
+                continue
             pts = self._holds[list(new.values())]
             # Score a hold by the heuristic at the new holds' centroid (a cheap proxy).
             goal = self.scenario.goal
@@ -352,13 +361,68 @@ class StancePlanner(TransitionSampling):
         scored.sort()
         return [h for _, _, h in scored[: self.settings.holds_per_limb]]
 
+    def _spread(self, contacts: Contacts) -> float:
+        """How far (m) the leading limb is ahead of the laggard: the range of the heuristic's
+        ``lags`` (0 without them)."""
+        lags = getattr(self.heuristic, "lags", None)
+        lag = {} if lags is None else lags(self.robot, self.terrain, contacts)
+        return max(lag.values()) - min(lag.values()) if len(lag) > 1 else 0.0
+
+    def _widens(self, contacts: Contacts, limb: str, new: Contacts) -> bool:
+        """Whether moving ``limb`` from ``contacts`` to ``new`` takes it further ahead of the
+        laggard (the heuristic's ``lags``): the stance's spread grows."""
+        lags = getattr(self.heuristic, "lags", None)
+        if lags is None:
+            return False
+        return self._spread(new) > self._spread(contacts) + SPREAD_TOLERANCE
+
+    def _laggard(self, contacts: Contacts) -> str | None:
+        """The standing limb that lags most (the heuristic's ``lags``), if any."""
+        lags = getattr(self.heuristic, "lags", None)
+        lag = {} if lags is None else lags(self.robot, self.terrain, contacts)
+        return max(lag, key=lag.__getitem__) if lag else None
+
+    def _limb_order(self, node: _Node) -> list[str]:
+        """The order in which ``node``'s limbs are moved: free limbs first, then the standing
+        limbs that lag most (the heuristic's ``lags``, when it has them; a limb it has no
+        lag for counts as none), ties at random.
+
+        At random, the limbs ahead were moved on while the one behind stayed put, until it
+        could no longer let go: the CM cannot be brought over the others' region while it
+        still holds on far behind (climber-wall seed 3: the left hand's removal failed 65 of
+        67 times over 94 expansions; anymal-stairs: the left hind foot on the landing with
+        three feet on the top tread). The rearmost limb first is the free gait's rule."""
+        limbs = list(self.robot.limbs)
+        self.rng.shuffle(limbs)
+        lags = getattr(self.heuristic, "lags", None)
+        if lags is None:
+            return limbs
+        lag = lags(self.robot, self.terrain, node.contacts)
+        return sorted(limbs, key=lambda limb: -np.inf if limb not in node.contacts
+                      else -lag.get(limb, 0.0))
+
+    def _lift_off(self, node: _Node, limb: str) -> np.ndarray | None:
+        """T1 for ``limb``: on the node's stance manifold, valid for the stance without the
+        limb (CM inside its region), the limb still touching its hold; the node's own
+        configuration when it is, else a sample near it."""
+        rest = {k: v for k, v in node.contacts.items() if k != limb}
+        check = self.validity(rest)
+        with check.swinging(limb, [node.contacts[limb]]):
+            return node.x if check(node.x) else self._sample(
+                self.kinematics(node.contacts), node.x, check, rest)
+
     def _expand(self, node: _Node, deadline: float) -> Iterator[_Node]:
         """Children of ``node``, one at a time (the search pulls them lazily)."""
         robot = self.robot
         q = robot.to_q(node.x)
-        limbs = list(robot.limbs)
-        self.rng.shuffle(limbs)
-        for limb in limbs:
+        order = self._limb_order(node)
+        # The first standing limb in that order (ties among laggards broken as there).
+        laggard = next((limb for limb in order if limb in node.contacts), None) \
+            if self._laggard(node.contacts) is not None else None
+        # Once the laggard cannot let go, the other limbs may not move further ahead of it:
+        # that would only deepen the trap (:meth:`_limb_order`).
+        widen = True
+        for limb in order:
             if time.perf_counter() > deadline:
                 break
             if limb in node.contacts:
@@ -372,19 +436,16 @@ class StancePlanner(TransitionSampling):
                     self.stats.guide_failures += 1
                     continue
                 if not standing:
+                    widen = widen and limb != laggard
                     continue  # the robot cannot stand without this limb
-                # T1: on σ's manifold, valid for σ − L (CM inside its region), L still
-                # touching its hold.
-                kin_here = self.kinematics(node.contacts)
                 old_hold = node.contacts[limb]
-                with self.validity(rest).swinging(limb, [old_hold]):
-                    t1 = node.x if self.validity(rest)(node.x) else self._sample(
-                        kin_here, node.x, self.validity(rest), rest)
+                t1 = self._lift_off(node, limb)
                 if t1 is None:
                     self.stats.transitions_failed += 1
+                    widen = widen and limb != laggard
                     continue
                 shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
-                for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts):
+                for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts, widen):
                     key = (stance_key(node.contacts), limb, hold)
                     if key in self._failed:
                         self.stats.transitions_memoized += 1
@@ -407,7 +468,7 @@ class StancePlanner(TransitionSampling):
                                 self._removal_edge(node, limb, old_hold, hold, t1, t2, shared,
                                                    deadline))
             else:
-                for hold in self._ordered_holds(q, limb, node.contacts):
+                for hold in self._ordered_holds(q, limb, node.contacts, widen):
                     key = (stance_key(node.contacts), limb, hold)
                     if key in self._failed:
                         continue

@@ -81,3 +81,25 @@ def test_the_laggard_votes_for_the_stance():
     # Until the last limb has stepped one of them lags where it stood.
     assert values[:-1] == pytest.approx([base] * (len(values) - 1))
     assert values[-1] < base
+
+
+def test_lags_are_each_limbs_vote_distance_from_the_goal():
+    """At the start every vote is the start CM, so every limb lags alike; a limb stepped dx
+    towards the goal lags dx less (the goal is a box beyond x = const)."""
+    sc = load_scenario("hyq-flat-sparse")
+    q, _ = find_start_configuration(sc)
+    robot, terrain = sc.robot(), sc.terrain
+    h = GoalHeuristic(sc.goal)
+    h.anchor(robot, terrain, sc.start_stance, q)
+    lags = h.lags(robot, terrain, sc.start_stance)
+    assert set(lags) == set(sc.start_stance)
+    base = lags["lf"]
+    assert list(lags.values()) == pytest.approx([base] * len(lags))
+    assert base == pytest.approx(sc.goal.cm_min[0] - robot.com(q)[0])
+    H = np.array([hold.position for hold in terrain.holds])
+    here = H[sc.start_stance["lf"]]
+    ahead = next(i for i in np.argsort(np.linalg.norm(H - (here + [0.15, 0.0, 0.0]), axis=1))
+                 if i not in sc.start_stance.values())
+    stepped = h.lags(robot, terrain, {**sc.start_stance, "lf": int(ahead)})
+    assert stepped["lf"] == pytest.approx(base - (H[ahead][0] - here[0]))
+    assert stepped["rh"] == pytest.approx(base)

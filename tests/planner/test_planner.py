@@ -415,3 +415,73 @@ def test_densify_joins_a_smooth_segment_with_few_splits():
     total = configuration_distance(robot.to_q(x0), robot.to_q(x1.x))
     assert len(path) <= 4 * total / 0.05 + 2
     assert all(float(np.max(np.abs(kin.residual(x)))) < 1e-4 for x in path)
+
+
+def _one_limb_ahead(name: str, limb: str, dx: float):
+    """A scenario's planner (heuristic anchored at the start), its start, and the start stance
+    with ``limb`` on the free hold nearest ``dx`` ahead of it (+x)."""
+    sc = load_scenario(name)
+    planner = StancePlanner(sc, PlannerSettings(seed=1))
+    q0, _ = find_start_configuration(sc, seed=1)
+    planner.heuristic.anchor(planner.robot, sc.terrain, sc.start_stance, q0)
+    H = np.array([h.position for h in sc.terrain.holds])
+    here = H[sc.start_stance[limb]]
+    ahead = next(int(i) for i in np.argsort(np.linalg.norm(H - (here + [dx, 0, 0]), axis=1))
+                 if i not in sc.start_stance.values())
+    return sc, planner, q0, {**sc.start_stance, limb: ahead}
+
+
+def test_free_limbs_move_first_then_the_laggards():
+    """The limb stepped ahead is moved last; a free limb (TALOS's hands) before any foot."""
+    from planner.search import _Node
+
+    sc, planner, q0, stance = _one_limb_ahead("hyq-flat-sparse", "lf", 0.15)
+    for _ in range(5):  # ties are broken at random: the stepped limb is last every time
+        order = planner._limb_order(_Node(stance, planner.robot.to_x(q0), 0, None, []))
+        assert sorted(order) == sorted(planner.robot.limbs) and order[-1] == "lf"
+    assert planner._laggard(stance) != "lf"
+    talos = load_scenario("talos-stairs")
+    tp = StancePlanner(talos, PlannerSettings(seed=1))
+    tq, _ = find_start_configuration(talos, seed=1)
+    tp.heuristic.anchor(tp.robot, talos.terrain, talos.start_stance, tq)
+    order = tp._limb_order(_Node(dict(talos.start_stance), tp.robot.to_x(tq), 0, None, []))
+    free = [limb for limb in tp.robot.limbs if limb not in talos.start_stance]
+    assert free and sorted(order[: len(free)]) == sorted(free)
+
+
+def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch):
+    """HyQ with its left front foot a step ahead: the laggard's lift-off (T1) made to fail,
+    every child of the expansion keeps the stance's spread; with it, some child widens it
+    (the limbs ahead are free to go further). Candidate holds filtered the same way."""
+    sc, planner, q0, stance = _one_limb_ahead("hyq-flat-sparse", "lf", 0.15)
+    from planner.search import _Node
+
+    spread = planner._spread(stance)
+    assert spread > 0.1
+    holds = planner._ordered_holds(q0, "rf", stance)
+    kept = planner._ordered_holds(q0, "rf", stance, widen=False)
+    assert any(planner._spread({**stance, "rf": h}) > spread + 1e-6 for h in holds)
+    assert kept and all(planner._spread({**stance, "rf": h}) <= spread + 1e-6 for h in kept)
+
+    x0 = planner.robot.to_x(q0)
+    limb_order, lift_off = planner._limb_order, planner._lift_off
+
+    def children(laggard_stuck: bool) -> list[dict]:
+        order: list[list[str]] = []  # the expansion's limb order: its first is the laggard
+
+        def recorded(node):
+            order.append(limb_order(node))
+            return order[-1]
+
+        def patched(node, limb):
+            return None if laggard_stuck and limb == order[0][0] else lift_off(node, limb)
+        monkeypatch.setattr(planner, "_limb_order", recorded)
+        monkeypatch.setattr(planner, "_lift_off", patched)
+        node = _Node(dict(stance), x0, 0, None, [])
+        out = [c.contacts for c in planner._expand(node, float("inf"))]
+        assert order[0][0] != "lf"  # a laggard: lf is ahead
+        return out
+
+    stuck = children(True)
+    assert stuck and all(planner._spread(c) <= spread + 1e-6 for c in stuck)
+    assert any(planner._spread(c) > spread + 1e-6 for c in children(False))
