@@ -74,7 +74,13 @@ class PlannerSettings:
     equilibrium: str = "test-sample"
     planner: str = "KPIECE1"
     resolution: float = DEFAULT_RESOLUTION
-    step_time_limit: float = 1.5
+    step_time_limit: float = 0.6
+    """OMPL's time (s) for one one-step motion (:func:`planner.plan_one_step`). Failures cost
+    all of it and successes mostly need less: with 1.5 s, 0.6 s and 0.35 s side by side on
+    16 tasks of six scenarios (60 s each, one process per core), all were found, and the
+    summed planning time was 202 s at 1.5 s against 135 s at 0.6 s; 0.35 s was faster on 12
+    of 16 but lost TALOS, whose checks cost twice the climber's, to 197 expansions on one
+    seed (docs/NOTES.md)."""
     holds_per_limb: int = 6
     transition_samples: int = 6
     random_samples: int = 2

@@ -16,7 +16,7 @@ Format (only ``[grid]`` is required; every other table and key is optional)::
 
     [settings]                          # planner.PlannerSettings fields; a list sweeps them
     resolution = 0.05
-    step_time_limit = 1.5
+    step_time_limit = 0.6
     guided = [true, false]
     torque_limits = [false, true]       # bool settings take true/false (robots.torques)
 
