@@ -59,12 +59,12 @@ class GoalHeuristic:
     the vote of the limb that lags most (farthest from the goal). A node's configuration
     keeps the CM where the last transition left it, so without the stance's vote a foot step
     forward and a step sideways look alike until a later transition moves the CM. The
-    laggard's vote, not the mean, because every limb must
-    come along: with the mean a stance with one foot far ahead looked half-way there, and the
-    search spent its time on split stances the trailing limb could not leave (TALOS with one
-    foot on the top step, the other on the landing). For a hold goal: the distance from the
-    limb's end-effector to the goal hold divided by ``advance``, plus 1 while the limb is not
-    on it. ``weight`` multiplies h in f = g + weight·h (weight > 1: greedier).
+    laggard's vote, not the mean, because every limb must come along: with the mean a stance
+    with one foot far ahead looked half-way there, and the search spent its time on split
+    stances the trailing limb could not leave (TALOS with one foot on the top step, the other
+    on the landing). For a hold goal: the distance from the limb's end-effector to the goal
+    hold divided by ``advance``, plus 1 while the limb is not on it. ``weight`` multiplies h
+    in f = g + weight·h (weight > 1: greedier).
     """
 
     goal: Goal
@@ -97,8 +97,8 @@ class GoalHeuristic:
 
     def lags(self, robot: Robot, terrain: Terrain, contacts: Contacts) -> dict[str, float]:
         """How far (m) each standing limb's vote is from the goal: the CM goal's box, or the
-        goal hold. The search moves the limbs that lag most first (:meth:`StancePlanner.
-        _limb_order`)."""
+        goal hold. The search moves the limbs that lag most first
+        (``StancePlanner._limb_order``)."""
         out = {}
         for limb, h in contacts.items():
             if limb not in self._offsets:
