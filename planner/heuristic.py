@@ -82,12 +82,16 @@ class GoalHeuristic:
         self._offsets = {limb: com - (terrain.hold(contacts[limb]).r if limb in contacts
                                       else ends[limb]) for limb in robot.limbs}
 
+    def _votes(self, terrain: Terrain, contacts: Contacts) -> dict[str, np.ndarray]:
+        """Each standing limb's vote (m): its hold plus its start offset to the CM."""
+        return {limb: terrain.hold(h).r + self._offsets[limb] for limb, h in contacts.items()
+                if limb in self._offsets}
+
     def estimated_com(self, robot: Robot, terrain, contacts: Contacts, q: np.ndarray
                       ) -> np.ndarray:
         """The blended CM estimate (m) of the class docstring."""
         com = robot.com(q)
-        votes = [terrain.hold(h).r + self._offsets[limb] for limb, h in contacts.items()
-                 if limb in self._offsets]
+        votes = list(self._votes(terrain, contacts).values())
         if not votes or self.stance_weight <= 0:
             return com
         if self.goal.kind != "cm":
@@ -99,17 +103,11 @@ class GoalHeuristic:
         """How far (m) each standing limb's vote is from the goal: the CM goal's box, or the
         goal hold. The search moves the limbs that lag most first
         (``StancePlanner._limb_order``)."""
-        out = {}
-        for limb, h in contacts.items():
-            if limb not in self._offsets:
-                continue
-            vote = terrain.hold(h).r + self._offsets[limb]
-            if self.goal.kind == "cm":
-                out[limb] = self._gap(vote)
-            else:
-                target = terrain.hold(self.goal.hold or 0).r
-                out[limb] = float(np.linalg.norm(vote - target))
-        return out
+        votes = self._votes(terrain, contacts)
+        if self.goal.kind == "cm":
+            return {limb: self._gap(vote) for limb, vote in votes.items()}
+        target = terrain.hold(self.goal.hold or 0).r
+        return {limb: float(np.linalg.norm(vote - target)) for limb, vote in votes.items()}
 
     def _gap(self, point: np.ndarray) -> float:
         """Distance (m) from a point to the CM goal's box."""

@@ -337,8 +337,9 @@ class StancePlanner(TransitionSampling):
         """Candidate holds for ``limb``: within reach, best first: most progress of the
         stance's holds towards the goal, less :data:`HOLD_DISTANCE_WEIGHT` times the distance
         beyond a typical step; nearer first among equals. Unless ``widen``, none that takes
-        the limb further ahead of the laggard (:meth:`_widens`)."""
+        the limb further ahead of the laggard (the stance's spread, :meth:`_spread`, grows)."""
         used = set(contacts.values())
+        spread = None if widen else self._spread(contacts)
         cands = [h for h in candidate_holds(self.robot, self.terrain, q, limb, used)
                  if self.scenario.allowed(limb, h)]
         here = self.robot.limb_positions(q)[limb]
@@ -347,7 +348,7 @@ class StancePlanner(TransitionSampling):
         for h in cands:
             new = {k: v for k, v in contacts.items() if k != limb}
             new[limb] = h
-            if not widen and self._widens(contacts, limb, new):
+            if spread is not None and self._spread(new) > spread + SPREAD_TOLERANCE:
                 continue
             pts = self._holds[list(new.values())]
             # Score a hold by the heuristic at the new holds' centroid (a cheap proxy).
@@ -367,25 +368,19 @@ class StancePlanner(TransitionSampling):
         scored.sort()
         return [h for _, _, h in scored[: self.settings.holds_per_limb]]
 
-    def _spread(self, contacts: Contacts) -> float:
-        """How far (m) the leading limb is ahead of the laggard: the range of the heuristic's
-        ``lags`` (0 without them)."""
+    def _lags(self, contacts: Contacts) -> dict[str, float]:
+        """The heuristic's ``lags`` of a stance (m per standing limb; none without them)."""
         lags = getattr(self.heuristic, "lags", None)
-        lag = {} if lags is None else lags(self.robot, self.terrain, contacts)
+        return {} if lags is None else lags(self.robot, self.terrain, contacts)
+
+    def _spread(self, contacts: Contacts) -> float:
+        """How far (m) the leading limb is ahead of the laggard: the range of the lags."""
+        lag = self._lags(contacts)
         return max(lag.values()) - min(lag.values()) if len(lag) > 1 else 0.0
 
-    def _widens(self, contacts: Contacts, limb: str, new: Contacts) -> bool:
-        """Whether moving ``limb`` from ``contacts`` to ``new`` takes it further ahead of the
-        laggard (the heuristic's ``lags``): the stance's spread grows."""
-        lags = getattr(self.heuristic, "lags", None)
-        if lags is None:
-            return False
-        return self._spread(new) > self._spread(contacts) + SPREAD_TOLERANCE
-
     def _laggard(self, contacts: Contacts) -> str | None:
-        """The standing limb that lags most (the heuristic's ``lags``), if any."""
-        lags = getattr(self.heuristic, "lags", None)
-        lag = {} if lags is None else lags(self.robot, self.terrain, contacts)
+        """The standing limb that lags most, if the heuristic gives lags."""
+        lag = self._lags(contacts)
         return max(lag, key=lag.__getitem__) if lag else None
 
     def _limb_order(self, node: _Node) -> list[str]:
@@ -400,10 +395,9 @@ class StancePlanner(TransitionSampling):
         three feet on the top tread). The rearmost limb first is the free gait's rule."""
         limbs = list(self.robot.limbs)
         self.rng.shuffle(limbs)
-        lags = getattr(self.heuristic, "lags", None)
-        if lags is None:
+        if getattr(self.heuristic, "lags", None) is None:
             return limbs
-        lag = lags(self.robot, self.terrain, node.contacts)
+        lag = self._lags(node.contacts)
         return sorted(limbs, key=lambda limb: -np.inf if limb not in node.contacts
                       else -lag.get(limb, 0.0))
 
@@ -424,7 +418,7 @@ class StancePlanner(TransitionSampling):
         order = self._limb_order(node)
         # The first standing limb in that order (ties among laggards broken as there).
         laggard = next((limb for limb in order if limb in node.contacts), None) \
-            if self._laggard(node.contacts) is not None else None
+            if self._lags(node.contacts) else None
         # Once the laggard cannot let go, the other limbs may not move further ahead of it:
         # that would only deepen the trap (:meth:`_limb_order`).
         widen = True
