@@ -11,7 +11,9 @@ How it is checked (the planner's implementation; ``stanceplan verify`` has its o
 * every self pair, and every robot–terrain pair except those of the geometries near an active
   limb's end, goes to coal (Pinocchio's broad phase, stopping at the first), on the convex
   hulls of the meshes (:mod:`robots.simplified_geometry`: free with hulls implies free with
-  meshes);
+  meshes); a pair whose hulls collide (within their security margin) is then asked of its exact
+  geometries, and the broad phase goes on without it if those are apart, so the hulls are a
+  filter and never reject what the meshes accept;
 * the geometries of an active limb's end body (the body carrying its end frame and any body
   below it) are tested against the terrain boxes with points sampled on their surfaces every
   :data:`SAMPLE_SPACING` (mesh vertices and points on the triangles; parametric points on
@@ -34,7 +36,12 @@ import pinocchio as pin
 from .contact_model import ContactGeometry
 from .physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from .robot import Robot
-from .simplified_geometry import SimplifiedGeometry, apply_hull_margin, convex_hull_model
+from .simplified_geometry import (
+    EXACT_SUFFIX,
+    SimplifiedGeometry,
+    apply_hull_margin,
+    convex_hull_model,
+)
 from .terrain import Hold, Terrain
 
 SAMPLE_SPACING: float = 0.005
@@ -316,27 +323,89 @@ class CollisionChecker:
                                   tuple[list[tuple[str, int]], np.ndarray, np.ndarray]] = {}
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
             robot.model, gm, self.geometry_data)
+        self._build_feature_broadphase()
+        self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
+        # A pair with a convex hull in it is confirmed on the exact geometries when its hulls
+        # (with their security margin) collide: hulls are the filter, meshes the verdict.
+        self._exact_geometry: list[coal.CollisionGeometry] = [
+            exact.geometryObjects[g].geometry
+            if g < exact.ngeoms and isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
+            else gm.geometryObjects[g].geometry for g in range(gm.ngeoms)]
+        self._hull_pair = [
+            any(isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
+                for g in (p.first, p.second)) for p in gm.collisionPairs]
+        self._exact_request = coal.CollisionRequest()
+        self.hull_confirmations = 0
+        """Hull-pair collisions the exact geometries were asked to confirm."""
+        self.hull_false_hits = 0
+        """Of those, the ones the exact geometries found apart (the hulls' price, not paid)."""
         self._frames = dict(robot.limb_frames)
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
         self.checks = 0
 
     # ------------------------------------------------------------------ pairs
+    def _build_feature_broadphase(self) -> None:
+        """A second broad phase, over the limbs' end-body geometries and the terrain boxes,
+        that finds whether the feature rule has anything to examine: a pair is reported when a
+        sphere is more than SURFACE_TOLERANCE into a box, or another geometry (its hull) within
+        COAL_DISTANCE_TOLERANCE of one. Most checks report nothing (standing feet rest on their
+        holds within the closure tolerance) and skip the rule's per-geometry pass. Only the
+        pairs of active limbs are active (:meth:`_activate`)."""
+        gm = self.geometry_model
+        fm = pin.GeometryModel()
+        self._feature_pairs: dict[str, list[int]] = {}
+        index: dict[int, int] = {}
+        for limb, geoms in self.limb_bodies.items():
+            for g in geoms:
+                if g not in index:
+                    index[g] = fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[g]))
+        boxes = [fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[t]))
+                 for t in self.terrain_geoms]
+        margins = []
+        for limb, geoms in self.limb_bodies.items():
+            ks = self._feature_pairs.setdefault(limb, [])
+            for g in geoms:
+                for t in boxes:
+                    fm.addCollisionPair(pin.CollisionPair(index[g], t))
+                    ks.append(len(fm.collisionPairs) - 1)
+                    margins.append(-SURFACE_TOLERANCE if g in self._sphere_radius
+                                   else COAL_DISTANCE_TOLERANCE)
+        fd = pin.GeometryData(fm)
+        for k, margin in enumerate(margins):
+            fd.collisionRequests[k].security_margin = margin
+        fd.deactivateAllCollisionPairs()
+        self._feature_model, self._feature_data = fm, fd
+        self._feature_broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
+            self.robot.model, fm, fd)
+        self._feature_hit = pin.CollisionCallBackDefault(fm, fd, True)
+
     def _activate(self, limbs: frozenset[str]) -> None:
         """Hand the terrain pairs of these limbs' end bodies to the feature rule."""
         if limbs == self._active:
             return
-        gd = self.geometry_data
+        gd, fd = self.geometry_data, self._feature_data
         previous = self._active or frozenset()
         for limb in previous - limbs:
             for g in self.limb_bodies[limb]:
                 for t in self.terrain_geoms:
                     gd.activateCollisionPair(self._pair_index[(g, t)])
+            for k in self._feature_pairs[limb]:
+                fd.deactivateCollisionPair(k)
         for limb in limbs - previous:
             for g in self.limb_bodies[limb]:
                 for t in self.terrain_geoms:
                     gd.deactivateCollisionPair(self._pair_index[(g, t)])
+            for k in self._feature_pairs[limb]:
+                fd.activateCollisionPair(k)
         self._active = limbs
+
+    def _feature_candidates(self) -> bool:
+        """Whether the feature broad phase reports a pair (at the last query's kinematics)."""
+        fm, fd = self._feature_model, self._feature_data
+        pin.updateGeometryPlacements(self.robot.model, self._data, fm, fd)
+        self._feature_broadphase.update(False)
+        return pin.computeCollisions(self._feature_broadphase, self._feature_hit)
 
     # ------------------------------------------------------------------ the feature rule
     def _near_feature(self, limb: str, hold: Hold, points: np.ndarray,
@@ -493,9 +562,47 @@ class CollisionChecker:
         features = features or {}
         self._activate(frozenset(features))
         self.checks += 1
-        if pin.computeCollisions(self.robot.model, self._data, self.broadphase, q, True):
+        if (pin.computeCollisions(self.robot.model, self._data, self.broadphase,
+                                  self._first_hit, q)
+                and self._confirmed()):
             return True
+        if not features or not self._feature_candidates():
+            return False
         return bool(self.feature_violations(features, first_only=True))
+
+    def _exact_pair_collides(self, k: int) -> bool:
+        """Whether pair k's exact geometries collide where the last query placed them."""
+        pair = self.geometry_model.collisionPairs[k]
+        oMg = self.geometry_data.oMg
+        a, b = pair.first, pair.second
+        Ma, Mb = oMg[a], oMg[b]
+        result = coal.CollisionResult()
+        return coal.collide(self._exact_geometry[a], coal.Transform3s(Ma.rotation, Ma.translation),
+                            self._exact_geometry[b], coal.Transform3s(Mb.rotation, Mb.translation),
+                            self._exact_request, result) > 0
+
+    def _confirmed(self) -> bool:
+        """After the broad phase found a colliding pair: whether a collision stands once every
+        hull pair's hit is confirmed on its exact geometries (a hull pair whose meshes are apart
+        is set aside and the broad phase asked again, at the same placements)."""
+        gd = self.geometry_data
+        set_aside: list[int] = []
+        try:
+            while True:
+                k = self._first_hit.collisionPairIndex
+                if not self._hull_pair[k]:
+                    return True
+                self.hull_confirmations += 1
+                if self._exact_pair_collides(k):
+                    return True
+                self.hull_false_hits += 1
+                gd.deactivateCollisionPair(k)
+                set_aside.append(k)
+                if not pin.computeCollisions(self.broadphase, self._first_hit):
+                    return False
+        finally:
+            for k in set_aside:
+                gd.activateCollisionPair(k)
 
     def colliding_pairs(self, q: np.ndarray, features: ActiveFeatures | None = None
                         ) -> list[tuple[str, str]]:
@@ -507,9 +614,11 @@ class CollisionChecker:
         out = []
         gm = self.geometry_model
         for k, res in enumerate(self.geometry_data.collisionResults):
-            if res.isCollision() and self.geometry_data.activeCollisionPairs[k]:
+            if (res.isCollision() and self.geometry_data.activeCollisionPairs[k]
+                    and (not self._hull_pair[k] or self._exact_pair_collides(k))):
                 p = gm.collisionPairs[k]
-                out.append((gm.geometryObjects[p.first].name, gm.geometryObjects[p.second].name))
+                out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
+                                 for g in (p.first, p.second)))
         out += [(v.geometry, f"terrain_{v.terrain}") for v in self.feature_violations(features)]
         return out
 

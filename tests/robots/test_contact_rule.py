@@ -212,3 +212,39 @@ def test_a_small_foot_sphere_into_the_ground_away_from_the_features_is_caught():
     q = np.array(G1_HEEL_IN_GROUND)
     assert checker.in_collision(q, features)
     assert checker.colliding_pairs(q, features) == [("left_ankle_roll_link_0", "terrain_ground")]
+
+
+@pytest.mark.parametrize("name", ("climber-wall-90", "talos-stairs", "g1-walk", "go2-stones"))
+def test_the_feature_broad_phase_reports_whatever_the_feature_rule_rejects(name):
+    """Cheapest test first, and never laxer: a check skips the feature rule's pass when the
+    broad phase over the end bodies and the boxes reports nothing, so every configuration the
+    rule rejects must be reported (start-stance perturbations, some with one limb swinging
+    between its hold and another)."""
+    import pinocchio as pin
+
+    sc = load_scenario(name)
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc)
+    checker = CollisionChecker(robot, sc.terrain)
+    contacts = dict(sc.start_stance)
+    rng = np.random.default_rng(5)
+    rejected = 0
+    for i in range(150):
+        q = q0.copy()
+        scale = (0.003, 0.01, 0.03)[i % 3]
+        q[:3] += rng.normal(0.0, scale, 3)
+        q[7:] = np.clip(q[7:] + rng.normal(0.0, 10 * scale, robot.n_joints), robot.lower,
+                        robot.upper)
+        features = stance_features(sc.terrain, contacts)
+        if i % 2:
+            limb = sorted(contacts)[i % len(contacts)]
+            features[limb].append(sc.terrain.hold((contacts[limb] + 1) % len(sc.terrain.holds)))
+        checker._activate(frozenset(features))
+        pin.updateGeometryPlacements(robot.model, checker._data, checker.geometry_model,
+                                     checker.geometry_data, q)
+        if checker.feature_violations(features, first_only=True):
+            rejected += 1
+            assert checker._feature_candidates()
+        # The same verdict as the path without the broad phases (every pair, the whole rule).
+        assert checker.in_collision(q, features) == bool(checker.colliding_pairs(q, features))
+    assert rejected > 10  # the rule does reject: the test can fail

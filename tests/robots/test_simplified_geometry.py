@@ -128,3 +128,26 @@ def test_a_shallow_self_penetration_is_caught_with_hulls_as_with_meshes():
     exact = CollisionChecker(robot, sc.terrain, simplified=False)
     assert ("torso_2_link_0", "arm_left_2_link_0") in exact.colliding_pairs(q, features)
     assert CollisionChecker(robot, sc.terrain).in_collision(q, features)
+
+
+@pytest.mark.parametrize("name", ("talos", "hyq"))
+def test_hulls_filter_and_the_meshes_decide(name):
+    """The hull checker's verdict is the exact checker's: a hull hit the meshes do not confirm
+    is set aside (so the hulls reject nothing the meshes accept), at postures where hulls do
+    touch without their meshes."""
+    robot = robots.load(name)
+    terrain = flat_ground(0, spacing=0.1)
+    hulls, exact = CollisionChecker(robot, terrain), CollisionChecker(robot, terrain,
+                                                                      simplified=False)
+    rng = np.random.default_rng(11)
+    verdicts = []
+    for _ in range(150):
+        q = robot.q_ref.copy()
+        q[2] += 0.5  # clear of the ground: self pairs only
+        q[7:] = np.clip(robot.q_ref[7:] + rng.normal(0.0, 0.6, robot.n_joints),
+                        robot.lower, robot.upper)
+        verdicts.append(exact.in_collision(q))
+        assert hulls.in_collision(q) == verdicts[-1]
+        assert sorted(hulls.colliding_pairs(q)) == sorted(exact.colliding_pairs(q))
+    assert any(verdicts) and not all(verdicts)  # both verdicts occur: the test can fail
+    assert hulls.hull_false_hits > 0  # hulls touched where the meshes did not
