@@ -356,7 +356,7 @@ class CollisionChecker:
         fm = pin.GeometryModel()
         self._feature_pairs: dict[str, list[int]] = {}
         index: dict[int, int] = {}
-        for limb, geoms in self.limb_bodies.items():
+        for geoms in self.limb_bodies.values():
             for g in geoms:
                 if g not in index:
                     index[g] = fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[g]))
