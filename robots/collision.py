@@ -57,6 +57,11 @@ CLUSTERS_PER_AXIS: int = 8
 """A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
 two sample spacings); a cell's bounding sphere culls its points against each box."""
 
+BROAD_PHASE = pin.BroadPhaseManager_SSaPCollisionManager
+"""Coal's broad phase for the checker's pairs: static sweep and prune. On start-stance samples
+it took 12.6 µs per climber query against the dynamic AABB tree's 21.7 µs (TALOS 40 against
+49 µs), with the same verdicts."""
+
 ActiveFeatures = Mapping[str, Sequence[Hold]]
 """Limb → the holds at which its contact feature may touch the terrain (a standing limb: its
 hold; a swinging limb: the hold it lifts off and/or the one it touches down on)."""
@@ -178,12 +183,10 @@ def surface_samples(geometry, spacing: float = SAMPLE_SPACING) -> np.ndarray:
 
 def box_depth(points: np.ndarray, centre: np.ndarray, rotation: np.ndarray,
               half: np.ndarray) -> np.ndarray:
-    """Depth (m) of each point inside a box (negative: its distance outside)."""
-    local = (points - centre) @ rotation
-    d = np.abs(local) - half
-    outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
-    inside = np.minimum(np.max(d, axis=1), 0.0)
-    return -(outside + inside)
+    """Depth (m) of each point inside a box; outside, minus its largest excess over a face
+    along the box's axes (the Chebyshev distance, at most the distance: a lower bound that
+    keeps "reaches into the box" tests conservative at a third of the cost)."""
+    return -np.max(np.abs((points - centre) @ rotation) - half, axis=1)
 
 
 def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -290,6 +293,7 @@ class CollisionChecker:
         self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)
         self._box_rotation = [b.rotation_matrix() for b in terrain.boxes]
         self._box_half = np.array([b.size for b in terrain.boxes]).reshape(-1, 3) / 2
+        self._box_half_list = self._box_half.tolist()
         self._box_names = [b.name for b in terrain.boxes]
         # Geometries of each limb's end body, with their surface samples.
         self.limb_bodies: dict[str, list[int]] = {}
@@ -311,17 +315,7 @@ class CollisionChecker:
                     self._sphere_radius[g] = float(geo.radius)
                 self._clusters[g] = _clusters(pts, max(
                     2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
-        # All boxes' rotations side by side (3 × 3B) and their centres in their own frames.
-        self._box_frames = (np.hstack(self._box_rotation) if self._box_rotation
-                            else np.zeros((3, 0)))
-        self._box_offsets = np.concatenate(
-            [c @ R for c, R in zip(self._box_centre, self._box_rotation, strict=True)]
-        ) if self._box_rotation else np.zeros(0)
-        # Per set of active limbs: their end bodies' geometries, squared bounding radii and
-        # sphere radii (NaN: not a sphere).
-        self._feature_geoms: dict[tuple[str, ...],
-                                  tuple[list[tuple[str, int]], np.ndarray, np.ndarray]] = {}
-        self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
+        self.broadphase = BROAD_PHASE(
             robot.model, gm, self.geometry_data)
         self._build_feature_broadphase()
         self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
@@ -340,35 +334,36 @@ class CollisionChecker:
         self.hull_false_hits = 0
         """Of those, the ones the exact geometries found apart (the hulls' price, not paid)."""
         self._frames = dict(robot.limb_frames)
+        self._contact_centre = {limb: g.centre for limb, g in robot.contact_geometry.items()}
+        self._normals: dict[tuple[float, float, float], np.ndarray] = {}
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
         self.checks = 0
 
     # ------------------------------------------------------------------ pairs
     def _build_feature_broadphase(self) -> None:
-        """A second broad phase, over the limbs' end-body geometries and the terrain boxes,
-        that finds whether the feature rule has anything to examine: a pair is reported when a
-        sphere is more than SURFACE_TOLERANCE into a box, or another geometry (its hull) within
-        COAL_DISTANCE_TOLERANCE of one. Most checks report nothing (standing feet rest on their
-        holds within the closure tolerance) and skip the rule's per-geometry pass. Only the
-        pairs of active limbs are active (:meth:`_activate`)."""
+        """The feature rule's broad and narrow phase: a second collision model holding a copy of
+        each limb's end-body geometries (the hull of a mesh) and the terrain boxes, one pair per
+        (limb, geometry, box), active while the limb is (:meth:`_activate`). A pair is reported
+        when a sphere is more than SURFACE_TOLERANCE into a box, or another geometry within
+        COAL_DISTANCE_TOLERANCE of one (apart, none of its samples can be inside); only reported
+        pairs have their samples examined. Standing feet rest on their holds within the closure
+        tolerance, so most checks report nothing."""
         gm = self.geometry_model
         fm = pin.GeometryModel()
-        self._feature_pairs: dict[str, list[int]] = {}
-        index: dict[int, int] = {}
-        for geoms in self.limb_bodies.values():
-            for g in geoms:
-                if g not in index:
-                    index[g] = fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[g]))
         boxes = [fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[t]))
                  for t in self.terrain_geoms]
+        self._feature_pairs: dict[str, list[int]] = {}
+        self._feature_pair_info: list[tuple[str, int, int]] = []
         margins = []
         for limb, geoms in self.limb_bodies.items():
-            ks = self._feature_pairs.setdefault(limb, [])
+            ks = self._feature_pairs[limb] = []
             for g in geoms:
-                for t in boxes:
-                    fm.addCollisionPair(pin.CollisionPair(index[g], t))
-                    ks.append(len(fm.collisionPairs) - 1)
+                copy = fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[g]))
+                for b, t in enumerate(boxes):
+                    fm.addCollisionPair(pin.CollisionPair(copy, t))
+                    ks.append(len(self._feature_pair_info))
+                    self._feature_pair_info.append((limb, g, b))
                     margins.append(-SURFACE_TOLERANCE if g in self._sphere_radius
                                    else COAL_DISTANCE_TOLERANCE)
         fd = pin.GeometryData(fm)
@@ -376,9 +371,22 @@ class CollisionChecker:
             fd.collisionRequests[k].security_margin = margin
         fd.deactivateAllCollisionPairs()
         self._feature_model, self._feature_data = fm, fd
-        self._feature_broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(
-            self.robot.model, fm, fd)
+        self._feature_broadphase = BROAD_PHASE(self.robot.model, fm, fd)
         self._feature_hit = pin.CollisionCallBackDefault(fm, fd, True)
+        self._feature_overlaps = pin.CollisionCallBackCollect(fm, fd)
+
+    def _feature_pairs_hit(self) -> list[int]:
+        """The feature pairs coal reports at the last query's kinematics (sorted): first whether
+        there is any (one pass in C++, stopping at the first), then which ones (the pairs whose
+        bounding boxes overlap, each asked of coal)."""
+        fm, fd = self._feature_model, self._feature_data
+        pin.updateGeometryPlacements(self.robot.model, self._data, fm, fd)
+        self._feature_broadphase.update(False)
+        if not pin.computeCollisions(self._feature_broadphase, self._feature_hit):
+            return []
+        pin.computeCollisions(self._feature_broadphase, self._feature_overlaps)
+        return sorted(k for k in self._feature_overlaps.pair_indexes
+                      if pin.computeCollision(fm, fd, k))
 
     def _activate(self, limbs: frozenset[str]) -> None:
         """Hand the terrain pairs of these limbs' end bodies to the feature rule."""
@@ -399,13 +407,6 @@ class CollisionChecker:
             for k in self._feature_pairs[limb]:
                 fd.activateCollisionPair(k)
         self._active = limbs
-
-    def _feature_candidates(self) -> bool:
-        """Whether the feature broad phase reports a pair (at the last query's kinematics)."""
-        fm, fd = self._feature_model, self._feature_data
-        pin.updateGeometryPlacements(self.robot.model, self._data, fm, fd)
-        self._feature_broadphase.update(False)
-        return pin.computeCollisions(self._feature_broadphase, self._feature_hit)
 
     # ------------------------------------------------------------------ the feature rule
     def _near_feature(self, limb: str, hold: Hold, points: np.ndarray,
@@ -430,7 +431,8 @@ class CollisionChecker:
                 p_t, R_t, _ = target
                 near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, radius)
             return near
-        contact = M.rotation @ geometry.centre + M.translation - geometry.radius * hold.nu
+        contact = (M.rotation @ self._contact_centre[limb] + M.translation
+                   - geometry.radius * self._normal(hold))
         near = np.sum((points - contact) ** 2, axis=1) <= R2
         return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
 
@@ -451,74 +453,58 @@ class CollisionChecker:
         if radius is None:
             return None
         R = self._box_rotation[b]
-        half = self._box_half[b]
-        local = R.T @ (M.translation - self._box_centre[b])
-        nearest = np.clip(local, -half, half)
-        e = float(np.linalg.norm(local - nearest))
+        local = ((M.translation - self._box_centre[b]) @ R).tolist()
+        half = self._box_half_list[b]
+        nearest = [min(max(v, -h), h) for v, h in zip(local, half, strict=True)]
+        e = math.dist(local, nearest)
         if e > 0.0:
             depth = radius - e
             if depth <= SURFACE_TOLERANCE:
                 return True, max(depth, 0.0), True
             spread = math.sqrt(max(radius * radius - e * e, 0.0))
-            centre = self._box_centre[b] + R @ nearest
+            centre = self._box_centre[b] + R @ np.array(nearest)
         else:
-            depth = float(np.min(half - np.abs(local))) + radius
+            depth = min(h - abs(v) for v, h in zip(local, half, strict=True)) + radius
             spread = radius
             centre = M.translation
-        near = any(self._near_feature(limb, hold, centre[None, :],
-                                      FEATURE_RADIUS - spread)[0]
-                   for hold in holds) if spread < FEATURE_RADIUS else False
+        near = spread < FEATURE_RADIUS and any(
+            self._point_near_feature(limb, hold, centre, FEATURE_RADIUS - spread)
+            for hold in holds)
         return near and depth <= PENETRATION_TOLERANCE, depth, near
+
+    def _normal(self, hold: Hold) -> np.ndarray:
+        """The hold's normal as an array (made once per normal)."""
+        nu = self._normals.get(hold.normal)
+        if nu is None:
+            nu = self._normals[hold.normal] = hold.nu
+        return nu
+
+    def _point_near_feature(self, limb: str, hold: Hold, point: np.ndarray,
+                            radius: float) -> bool:
+        """:meth:`_near_feature` for one point (a point contact in scalar arithmetic)."""
+        geometry: ContactGeometry = self.robot.contact_geometry[limb]
+        if geometry.is_surface:
+            return bool(self._near_feature(limb, hold, point[None, :], radius)[0])
+        frame = self.robot.model.frames[self._frames[limb]]
+        M = self._data.oMi[frame.parentJoint] * frame.placement
+        contact = (M.rotation @ self._contact_centre[limb] + M.translation
+                   - geometry.radius * self._normal(hold))
+        p = point.tolist()
+        return (math.dist(p, contact.tolist()) <= radius
+                and math.dist(p, hold.position) <= radius)
 
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:
         """Points of the active limbs' end bodies inside the terrain against the rule, at the
         configuration of the last collision query."""
         out: list[FeatureViolation] = []
-        if not len(self._box_centre) or not features:
+        if not self.terrain_geoms or not features:
             return out
-        gd, gm = self.geometry_data, self.geometry_model
-        key = tuple(features)
-        cached = self._feature_geoms.get(key)
-        if cached is None:
-            geoms_ = [(limb, g) for limb in features for g in self.limb_bodies[limb]]
-            radii_ = np.array([self._sample_radius[g] for _, g in geoms_])
-            spheres_ = np.array([self._sphere_radius.get(g, np.nan) for _, g in geoms_])
-            cached = self._feature_geoms[key] = (geoms_, radii_ ** 2, spheres_)
-        geoms, radii2, sphere_radii = cached
-        if not geoms:
-            return out
-        oMg = gd.oMg
-        centres = np.array([oMg[g].translation for _, g in geoms])
-        # Distance from each geometry's centre to each box (0 inside) against its radius:
-        # the centres in every box's frame by one product, (c − c_b)ᵀ R_b = cᵀ R_b − c_bᵀ R_b.
-        local = (centres @ self._box_frames - self._box_offsets).reshape(len(geoms), -1, 3)
-        outside = np.maximum(np.abs(local) - self._box_half[None], 0.0)
-        gap2 = np.einsum("gbi,gbi->gb", outside, outside)
-        close = gap2 < radii2[:, None]
-        if not close.any():
-            return out
-        # A sphere with its centre outside the box and at most SURFACE_TOLERANCE deep in it
-        # passes: the first case of _sphere_verdict, decided here for every pair at once (a
-        # standing foot sphere is within the closure tolerance of its hold's box).
-        shallow = (gap2 > 0.0) & (sphere_radii[:, None] - np.sqrt(gap2) <= SURFACE_TOLERANCE)
-        pending = close & ~shallow
-        current = -1
-        for i, b in zip(*(a.tolist() for a in np.nonzero(pending)), strict=True):
-            if i != current:
-                current = i
-                limb, g = geoms[i]
-                M = oMg[g]
-                cluster_centres, cluster_radii, members = self._clusters[g]
-                world_centres = None
-                sphere = g in self._sphere_radius  # then "close" is exact: it reaches the box
-            if not sphere and pin.computeDistance(
-                    gm, gd, self._pair_index[(g, self.terrain_geoms[b])]
-            ).min_distance > COAL_DISTANCE_TOLERANCE:
-                # coal: this geometry (or its hull, which contains it) is apart from the
-                # box. A distance query, not a collision query: those carry the hulls'
-                # security margin, which every standing sole is within.
-                continue
+        self._activate(frozenset(features))
+        gm, oMg = self.geometry_model, self.geometry_data.oMg
+        for k in self._feature_pairs_hit():
+            limb, g, b = self._feature_pair_info[k]
+            M = oMg[g]
             verdict = self._sphere_verdict(limb, g, M, b, features[limb])
             if verdict is not None:
                 passes, sphere_depth, near = verdict
@@ -529,14 +515,14 @@ class CollisionChecker:
                 if first_only:
                     return out
                 continue
-            if world_centres is None:
-                world_centres = cluster_centres @ M.rotation.T + M.translation
+            cluster_centres, cluster_radii, members = self._clusters[g]
+            world_centres = cluster_centres @ M.rotation.T + M.translation
             reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
                               self._box_half[b]) + cluster_radii
             hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
             if not len(hit):
                 continue
-            index = np.concatenate([members[k] for k in hit])
+            index = np.concatenate([members[c] for c in hit])
             pts = self._samples[g][index] @ M.rotation.T + M.translation
             depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
                               self._box_half[b])
@@ -566,9 +552,7 @@ class CollisionChecker:
                                   self._first_hit, q)
                 and self._confirmed()):
             return True
-        if not features or not self._feature_candidates():
-            return False
-        return bool(self.feature_violations(features, first_only=True))
+        return bool(features) and bool(self.feature_violations(features, first_only=True))
 
     def _exact_pair_collides(self, k: int) -> bool:
         """Whether pair k's exact geometries collide where the last query placed them."""

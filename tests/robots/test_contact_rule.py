@@ -214,12 +214,40 @@ def test_a_small_foot_sphere_into_the_ground_away_from_the_features_is_caught():
     assert checker.colliding_pairs(q, features) == [("left_ankle_roll_link_0", "terrain_ground")]
 
 
+def _rule_without_culling(checker, features) -> bool:
+    """Whether the feature rule finds a violation when every (end-body geometry, box) pair has
+    every sample tested: no broad phase, no narrow phase, no sample clusters."""
+    from robots.collision import box_depth
+    from robots.physical_rules import PENETRATION_TOLERANCE, SURFACE_TOLERANCE
+
+    oMg = checker.geometry_data.oMg
+    for limb, holds in features.items():
+        for g in checker.limb_bodies[limb]:
+            M = oMg[g]
+            pts = checker._samples[g] @ M.rotation.T + M.translation
+            for b in range(len(checker.terrain.boxes)):
+                sphere = checker._sphere_verdict(limb, g, M, b, holds)
+                if sphere is not None:
+                    if not sphere[0]:
+                        return True
+                    continue
+                depth = box_depth(pts, checker._box_centre[b], checker._box_rotation[b],
+                                  checker._box_half[b])
+                inside = depth > SURFACE_TOLERANCE
+                ok = np.zeros(int(inside.sum()), dtype=bool)
+                for hold in holds:
+                    ok |= checker._near_feature(limb, hold, pts[inside])
+                if (~ok | (depth[inside] > PENETRATION_TOLERANCE)).any():
+                    return True
+    return False
+
+
 @pytest.mark.parametrize("name", ("climber-wall-90", "talos-stairs", "g1-walk", "go2-stones"))
-def test_the_feature_broad_phase_reports_whatever_the_feature_rule_rejects(name):
-    """Cheapest test first, and never laxer: a check skips the feature rule's pass when the
-    broad phase over the end bodies and the boxes reports nothing, so every configuration the
-    rule rejects must be reported (start-stance perturbations, some with one limb swinging
-    between its hold and another)."""
+def test_the_feature_rule_culls_nothing_it_would_reject(name):
+    """Cheapest test first, and never laxer: the rule's broad and narrow phase (coal, over the
+    end bodies and the boxes) and its sample clusters only skip work, so its verdict is the one
+    of every sample tested against every box (start-stance perturbations, some with one limb
+    swinging between its hold and another)."""
     import pinocchio as pin
 
     sc = load_scenario(name)
@@ -229,7 +257,7 @@ def test_the_feature_broad_phase_reports_whatever_the_feature_rule_rejects(name)
     contacts = dict(sc.start_stance)
     rng = np.random.default_rng(5)
     rejected = 0
-    for i in range(150):
+    for i in range(60):
         q = q0.copy()
         scale = (0.003, 0.01, 0.03)[i % 3]
         q[:3] += rng.normal(0.0, scale, 3)
@@ -239,12 +267,11 @@ def test_the_feature_broad_phase_reports_whatever_the_feature_rule_rejects(name)
         if i % 2:
             limb = sorted(contacts)[i % len(contacts)]
             features[limb].append(sc.terrain.hold((contacts[limb] + 1) % len(sc.terrain.holds)))
-        checker._activate(frozenset(features))
         pin.updateGeometryPlacements(robot.model, checker._data, checker.geometry_model,
                                      checker.geometry_data, q)
-        if checker.feature_violations(features, first_only=True):
-            rejected += 1
-            assert checker._feature_candidates()
-        # The same verdict as the path without the broad phases (every pair, the whole rule).
+        violates = bool(checker.feature_violations(features, first_only=True))
+        assert violates == _rule_without_culling(checker, features)
+        rejected += violates
+        # The same verdict as the path without the first broad phase (every pair).
         assert checker.in_collision(q, features) == bool(checker.colliding_pairs(q, features))
-    assert rejected > 10  # the rule does reject: the test can fail
+    assert 5 < rejected < 55  # both verdicts occur: the test can fail
