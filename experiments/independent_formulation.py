@@ -78,16 +78,35 @@ def _paper_socp(stance: Stance, with_y: bool, y_fixed=None, box=None):
     return A, b, cones, nv, n3
 
 
+_SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+_DECIDED = (*_SOLVED, clarabel.SolverStatus.PrimalInfeasible,
+            clarabel.SolverStatus.AlmostPrimalInfeasible)
+
+
+def _solve(A, b, cones, nv: int, q, stance: Stance, fixed_y: bool):
+    """Clarabel on the data of :func:`_paper_socp`; when it ends undecided (insufficient
+    progress, say: a hypothesis stance of 801 kg at a CM 11 cm inside its region), once more
+    with the forces in units of the weight (x / |mg|). With y fixed that divides every
+    right-hand side by |mg| (t - A2 y and the force bounds; the cones are homogeneous) and is
+    the same problem; with y free the columns of y would scale too, so it is not retried."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b, cones,
+                                 settings).solve()
+    if sol.status in _DECIDED or not fixed_y:
+        return sol
+    weight = stance.mass * float(np.linalg.norm(stance.gravity))
+    return clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b / weight,
+                                  cones, settings).solve()
+
+
 def paper_extremal(stance: Stance, direction, box: float) -> tuple[str, np.ndarray | None]:
     """max aᵀy over the region ∩ box, second formulation: (status, y)."""
     A, b, cones, nv, n3 = _paper_socp(stance, True, box=box)
     q = np.zeros(nv)
     q[n3:] = -np.asarray(direction, dtype=float)
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    s = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, sp.csc_matrix(A), b, cones, settings)
-    sol = s.solve()
-    if sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
+    sol = _solve(A, b, cones, nv, q, stance, fixed_y=False)
+    if sol.status in _SOLVED:
         return "solved", np.asarray(sol.x)[n3:]
     return str(sol.status), None
 
@@ -95,12 +114,7 @@ def paper_extremal(stance: Stance, direction, box: float) -> tuple[str, np.ndarr
 def paper_feasible(stance: Stance, y) -> bool:
     """SOCP (8) in the second formulation."""
     A, b, cones, nv, _ = _paper_socp(stance, False, y_fixed=y)
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    s = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), np.zeros(nv), sp.csc_matrix(A), b,
-                               cones, settings)
-    sol = s.solve()
-    return sol.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+    return _solve(A, b, cones, nv, np.zeros(nv), stance, fixed_y=True).status in _SOLVED
 
 
 def _generators(stance: Stance, sides: int, inscribed: bool) -> list[np.ndarray]:

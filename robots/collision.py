@@ -6,21 +6,24 @@ there no deeper than :data:`~robots.physical_rules.PENETRATION_TOLERANCE`; anywh
 collision is a collision. Active features are those of the stance's contacts and of a swinging
 limb at the hold it lifts off or touches down on (:class:`ActiveFeatures`).
 
-How it is checked (the planner's implementation; ``stanceplan verify`` has its own):
+How it is checked (the planner's implementation; ``stanceplan verify`` has its own): one
+broad phase (coal's, through Pinocchio, stopping at the first reported pair) over every self pair
+and every robot–terrain pair, on the convex hulls of the meshes
+(:mod:`robots.simplified_geometry`: free with hulls implies free with meshes). A reported pair
+is judged by its own test; if it passes it is set aside and the broad phase asked again at the
+same placements, so a check that reports nothing costs one pass in C++:
 
-* every self pair, and every robot–terrain pair except those of the geometries near an active
-  limb's end, goes to coal (Pinocchio's broad phase, stopping at the first), on the convex
-  hulls of the meshes (:mod:`robots.simplified_geometry`: free with hulls implies free with
-  meshes); a pair whose hulls collide (within their security margin) is then asked of its exact
-  geometries, and the broad phase goes on without it if those are apart, so the hulls are a
-  filter and never reject what the meshes accept;
-* the geometries of an active limb's end body (the body carrying its end frame and any body
-  below it) are tested against the terrain boxes with points sampled on their surfaces every
-  :data:`SAMPLE_SPACING` (mesh vertices and points on the triangles; parametric points on
-  spheres, cylinders, capsules and boxes) of the exact geometry, after a coal test of its hull
-  against the box and a bounding-sphere cull: each sample inside a
-  box must be within the feature radius of the limb's feature (as it is at q, and as the hold
-  places it) and no deeper than the tolerance.
+* a self pair, or a terrain pair of a body that is not an active limb's end body: a collision,
+  unless its hulls are involved (reported within their security margin) and its exact
+  geometries are apart; so the hulls are a filter and never reject what the meshes accept;
+* a terrain pair of an active limb's end body (the body carrying its end frame and any body
+  below it) is reported when a sphere is more than the surface tolerance into the box or
+  another geometry within :data:`COAL_DISTANCE_TOLERANCE` of it, and goes to the feature rule:
+  points sampled on the exact geometry every :data:`SAMPLE_SPACING` (mesh vertices and points
+  on the triangles; parametric points on cylinders, capsules and boxes), culled by clusters,
+  must each, when inside the box, be within the feature radius of the limb's feature (as it is
+  at q, and as the hold places it) and no deeper than the tolerance; a sphere is judged exactly
+  from its nearest box point (:meth:`CollisionChecker._sphere_verdict`).
 """
 
 from __future__ import annotations
@@ -315,10 +318,9 @@ class CollisionChecker:
                     self._sphere_radius[g] = float(geo.radius)
                 self._clusters[g] = _clusters(pts, max(
                     2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
-        self.broadphase = BROAD_PHASE(
-            robot.model, gm, self.geometry_data)
-        self._build_feature_broadphase()
+        self.broadphase = BROAD_PHASE(robot.model, gm, self.geometry_data)
         self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
+        self._feature_tables()
         # A pair with a convex hull in it is confirmed on the exact geometries when its hulls
         # (with their security margin) collide: hulls are the filter, meshes the verdict.
         self._exact_geometry: list[coal.CollisionGeometry] = [
@@ -341,71 +343,45 @@ class CollisionChecker:
         self.checks = 0
 
     # ------------------------------------------------------------------ pairs
-    def _build_feature_broadphase(self) -> None:
-        """The feature rule's broad and narrow phase: a second collision model holding a copy of
-        each limb's end-body geometries (the hull of a mesh) and the terrain boxes, one pair per
-        (limb, geometry, box), active while the limb is (:meth:`_activate`). A pair is reported
-        when a sphere is more than SURFACE_TOLERANCE into a box, or another geometry within
-        COAL_DISTANCE_TOLERANCE of one (apart, none of its samples can be inside); only reported
-        pairs have their samples examined. Standing feet rest on their holds within the closure
-        tolerance, so most checks report nothing."""
-        gm = self.geometry_model
-        fm = pin.GeometryModel()
-        boxes = [fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[t]))
-                 for t in self.terrain_geoms]
-        self._feature_pairs: dict[str, list[int]] = {}
-        self._feature_pair_info: list[tuple[str, int, int]] = []
-        margins = []
+    def _feature_tables(self) -> None:
+        """Each limb's terrain pairs (its end-body geometries × the boxes) and their two
+        security margins: the collision one (the hulls' margin, or none) while the limb is not
+        active, and the feature rule's while it is: a sphere is reported when more than
+        SURFACE_TOLERANCE into a box, another geometry (its hull) when within
+        COAL_DISTANCE_TOLERANCE of one (apart, none of its samples can be inside)."""
+        gd = self.geometry_data
+        npairs = len(self.geometry_model.collisionPairs)
+        self._feature_of_pair: list[tuple[str, int, int] | None] = [None] * npairs
+        self._feature_on = [False] * npairs
+        self._limb_pairs: dict[str, list[int]] = {}
+        self._collision_margin = [r.security_margin for r in gd.collisionRequests]
+        self._feature_margin = list(self._collision_margin)
         for limb, geoms in self.limb_bodies.items():
-            ks = self._feature_pairs[limb] = []
+            ks = self._limb_pairs[limb] = []
             for g in geoms:
-                copy = fm.addGeometryObject(pin.GeometryObject(gm.geometryObjects[g]))
-                for b, t in enumerate(boxes):
-                    fm.addCollisionPair(pin.CollisionPair(copy, t))
-                    ks.append(len(self._feature_pair_info))
-                    self._feature_pair_info.append((limb, g, b))
-                    margins.append(-SURFACE_TOLERANCE if g in self._sphere_radius
-                                   else COAL_DISTANCE_TOLERANCE)
-        fd = pin.GeometryData(fm)
-        for k, margin in enumerate(margins):
-            fd.collisionRequests[k].security_margin = margin
-        fd.deactivateAllCollisionPairs()
-        self._feature_model, self._feature_data = fm, fd
-        self._feature_broadphase = BROAD_PHASE(self.robot.model, fm, fd)
-        self._feature_hit = pin.CollisionCallBackDefault(fm, fd, True)
-        self._feature_overlaps = pin.CollisionCallBackCollect(fm, fd)
-
-    def _feature_pairs_hit(self) -> list[int]:
-        """The feature pairs coal reports at the last query's kinematics (sorted): first whether
-        there is any (one pass in C++, stopping at the first), then which ones (the pairs whose
-        bounding boxes overlap, each asked of coal)."""
-        fm, fd = self._feature_model, self._feature_data
-        pin.updateGeometryPlacements(self.robot.model, self._data, fm, fd)
-        self._feature_broadphase.update(False)
-        if not pin.computeCollisions(self._feature_broadphase, self._feature_hit):
-            return []
-        pin.computeCollisions(self._feature_broadphase, self._feature_overlaps)
-        return sorted(k for k in self._feature_overlaps.pair_indexes
-                      if pin.computeCollision(fm, fd, k))
+                for b, t in enumerate(self.terrain_geoms):
+                    k = self._pair_index[(g, t)]
+                    if self._feature_of_pair[k] is not None:  # a body shared by two limbs
+                        continue
+                    self._feature_of_pair[k] = (limb, g, b)
+                    self._feature_margin[k] = (-SURFACE_TOLERANCE if g in self._sphere_radius
+                                               else COAL_DISTANCE_TOLERANCE)
+                    ks.append(k)
 
     def _activate(self, limbs: frozenset[str]) -> None:
-        """Hand the terrain pairs of these limbs' end bodies to the feature rule."""
+        """Put the terrain pairs of these limbs' end bodies under the feature rule."""
         if limbs == self._active:
             return
-        gd, fd = self.geometry_data, self._feature_data
+        requests, on = self.geometry_data.collisionRequests, self._feature_on
         previous = self._active or frozenset()
         for limb in previous - limbs:
-            for g in self.limb_bodies[limb]:
-                for t in self.terrain_geoms:
-                    gd.activateCollisionPair(self._pair_index[(g, t)])
-            for k in self._feature_pairs[limb]:
-                fd.deactivateCollisionPair(k)
+            for k in self._limb_pairs[limb]:
+                requests[k].security_margin = self._collision_margin[k]
+                on[k] = False
         for limb in limbs - previous:
-            for g in self.limb_bodies[limb]:
-                for t in self.terrain_geoms:
-                    gd.deactivateCollisionPair(self._pair_index[(g, t)])
-            for k in self._feature_pairs[limb]:
-                fd.activateCollisionPair(k)
+            for k in self._limb_pairs[limb]:
+                requests[k].security_margin = self._feature_margin[k]
+                on[k] = True
         self._active = limbs
 
     # ------------------------------------------------------------------ the feature rule
@@ -493,52 +469,55 @@ class CollisionChecker:
         return (math.dist(p, contact.tolist()) <= radius
                 and math.dist(p, hold.position) <= radius)
 
+    def _pair_violation(self, k: int, features: ActiveFeatures) -> FeatureViolation | None:
+        """The feature rule on feature pair k (one end-body geometry, one box), at the
+        configuration of the last collision query."""
+        limb, g, b = self._feature_of_pair[k]  # type: ignore[misc]
+        gm = self.geometry_model
+        M = self.geometry_data.oMg[g]
+        verdict = self._sphere_verdict(limb, g, M, b, features[limb])
+        if verdict is not None:
+            passes, sphere_depth, near = verdict
+            return None if passes else FeatureViolation(
+                gm.geometryObjects[g].name, self._box_names[b], sphere_depth, near)
+        cluster_centres, cluster_radii, members = self._clusters[g]
+        world_centres = cluster_centres @ M.rotation.T + M.translation
+        reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
+                          self._box_half[b]) + cluster_radii
+        hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
+        if not len(hit):
+            return None
+        index = np.concatenate([members[c] for c in hit])
+        pts = self._samples[g][index] @ M.rotation.T + M.translation
+        depth = box_depth(pts, self._box_centre[b], self._box_rotation[b], self._box_half[b])
+        inside = depth > SURFACE_TOLERANCE
+        if not inside.any():
+            return None
+        p_in, d_in = pts[inside], depth[inside]
+        ok = np.zeros(len(p_in), dtype=bool)
+        for hold in features[limb]:
+            ok |= self._near_feature(limb, hold, p_in)
+        bad = ~ok | (d_in > PENETRATION_TOLERANCE)
+        if not bad.any():
+            return None
+        return FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
+                                float(np.max(d_in[bad])), bool(ok[bad].all()))
+
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:
         """Points of the active limbs' end bodies inside the terrain against the rule, at the
-        configuration of the last collision query."""
+        configuration of the last collision query (every feature pair coal reports)."""
         out: list[FeatureViolation] = []
-        if not self.terrain_geoms or not features:
-            return out
         self._activate(frozenset(features))
-        gm, oMg = self.geometry_model, self.geometry_data.oMg
-        for k in self._feature_pairs_hit():
-            limb, g, b = self._feature_pair_info[k]
-            M = oMg[g]
-            verdict = self._sphere_verdict(limb, g, M, b, features[limb])
-            if verdict is not None:
-                passes, sphere_depth, near = verdict
-                if passes:
-                    continue
-                out.append(FeatureViolation(gm.geometryObjects[g].name,
-                                            self._box_names[b], sphere_depth, near))
-                if first_only:
-                    return out
-                continue
-            cluster_centres, cluster_radii, members = self._clusters[g]
-            world_centres = cluster_centres @ M.rotation.T + M.translation
-            reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
-                              self._box_half[b]) + cluster_radii
-            hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
-            if not len(hit):
-                continue
-            index = np.concatenate([members[c] for c in hit])
-            pts = self._samples[g][index] @ M.rotation.T + M.translation
-            depth = box_depth(pts, self._box_centre[b], self._box_rotation[b],
-                              self._box_half[b])
-            inside = depth > SURFACE_TOLERANCE
-            if not inside.any():
-                continue
-            p_in, d_in = pts[inside], depth[inside]
-            ok = np.zeros(len(p_in), dtype=bool)
-            for hold in features[limb]:
-                ok |= self._near_feature(limb, hold, p_in)
-            bad = ~ok | (d_in > PENETRATION_TOLERANCE)
-            if bad.any():
-                out.append(FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
-                                            float(np.max(d_in[bad])), bool(ok[bad].all())))
-                if first_only:
-                    return out
+        gm, gd = self.geometry_model, self.geometry_data
+        for limb in features:
+            for k in self._limb_pairs[limb]:
+                if pin.computeCollision(gm, gd, k):
+                    violation = self._pair_violation(k, features)
+                    if violation is not None:
+                        out.append(violation)
+                        if first_only:
+                            return out
         return out
 
     # ------------------------------------------------------------------ queries
@@ -548,11 +527,9 @@ class CollisionChecker:
         features = features or {}
         self._activate(frozenset(features))
         self.checks += 1
-        if (pin.computeCollisions(self.robot.model, self._data, self.broadphase,
-                                  self._first_hit, q)
-                and self._confirmed()):
-            return True
-        return bool(features) and bool(self.feature_violations(features, first_only=True))
+        return (pin.computeCollisions(self.robot.model, self._data, self.broadphase,
+                                      self._first_hit, q)
+                and self._confirmed(features))
 
     def _exact_pair_collides(self, k: int) -> bool:
         """Whether pair k's exact geometries collide where the last query placed them."""
@@ -565,21 +542,26 @@ class CollisionChecker:
                             self._exact_geometry[b], coal.Transform3s(Mb.rotation, Mb.translation),
                             self._exact_request, result) > 0
 
-    def _confirmed(self) -> bool:
-        """After the broad phase found a colliding pair: whether a collision stands once every
-        hull pair's hit is confirmed on its exact geometries (a hull pair whose meshes are apart
-        is set aside and the broad phase asked again, at the same placements)."""
+    def _confirmed(self, features: ActiveFeatures) -> bool:
+        """After the broad phase found a pair: whether the rule is broken once each reported
+        pair is judged by its own test. A feature pair goes to the feature rule, a hull pair to
+        its exact geometries; a pair that passes is set aside and the broad phase asked again,
+        at the same placements."""
         gd = self.geometry_data
         set_aside: list[int] = []
         try:
             while True:
                 k = self._first_hit.collisionPairIndex
-                if not self._hull_pair[k]:
+                if self._feature_on[k]:
+                    if self._pair_violation(k, features) is not None:
+                        return True
+                elif not self._hull_pair[k]:
                     return True
-                self.hull_confirmations += 1
-                if self._exact_pair_collides(k):
-                    return True
-                self.hull_false_hits += 1
+                else:
+                    self.hull_confirmations += 1
+                    if self._exact_pair_collides(k):
+                        return True
+                    self.hull_false_hits += 1
                 gd.deactivateCollisionPair(k)
                 set_aside.append(k)
                 if not pin.computeCollisions(self.broadphase, self._first_hit):
@@ -598,12 +580,16 @@ class CollisionChecker:
         out = []
         gm = self.geometry_model
         for k, res in enumerate(self.geometry_data.collisionResults):
-            if (res.isCollision() and self.geometry_data.activeCollisionPairs[k]
-                    and (not self._hull_pair[k] or self._exact_pair_collides(k))):
+            if not (res.isCollision() and self.geometry_data.activeCollisionPairs[k]):
+                continue
+            if self._feature_on[k]:
+                violation = self._pair_violation(k, features)
+                if violation is not None:
+                    out.append((violation.geometry, f"terrain_{violation.terrain}"))
+            elif not self._hull_pair[k] or self._exact_pair_collides(k):
                 p = gm.collisionPairs[k]
                 out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
                                  for g in (p.first, p.second)))
-        out += [(v.geometry, f"terrain_{v.terrain}") for v in self.feature_violations(features)]
         return out
 
 
