@@ -7,8 +7,11 @@ manifold) and, with
 ``--plans``, every configuration of the plan files there (each with its own stance), through
 two :class:`robots.CollisionChecker` s — the planner's (``simplified``: convex hulls,
 :mod:`robots.simplified_geometry`) and one on the exact meshes — alternating per configuration
-so that both see the same machine load. It reports the median time per check of each, their
-ratio, and how their verdicts compare: ``unsafe`` counts configurations the hulls accept and
+so that both see the same machine load, and through the planner's whole validity check
+(:class:`planner.validity.StanceValidity` of a default :class:`planner.StancePlanner`: joint
+limits, the CM against the support region with the default margin, collisions on the hulls;
+``validity_us``, and ``invalid`` the configurations it rejects). It reports the median time per
+check of each, the checkers' ratio, and how their verdicts compare: ``unsafe`` counts configurations the hulls accept and
 the meshes reject (must be 0: hulls contain meshes), ``hull_only`` the configurations only the
 hulls reject (the price of the simplification).
 """
@@ -16,6 +19,7 @@ hulls reject (the price of the simplification).
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import statistics
 import sys
@@ -50,7 +54,8 @@ def _start_stance_configurations(name: str, samples: int, seed: int):
     rng = np.random.default_rng(seed)
     x0 = robot.to_x(q0)
     features = stance_features(sc.terrain, sc.start_stance)
-    out = [(q0, features)]
+    contacts = dict(sc.start_stance)
+    out = [(q0, features, contacts)]
     for _ in range(samples):
         x = x0.copy()
         x[:3] += rng.normal(0.0, 0.05, 3)
@@ -59,17 +64,17 @@ def _start_stance_configurations(name: str, samples: int, seed: int):
                         robot.upper)
         res = project_to_manifold(kin, x)
         if res.success:
-            out.append((robot.to_q(res.x), features))
+            out.append((robot.to_q(res.x), features, contacts))
     return sc, out
 
 
-def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict]]:
+def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict, dict]]:
     """Every configuration of the plan files in ``folder``, with its active features: the
     step's stance, and a limb free in it at the hold it stood on in the step before (lift-off)
     and the one it stands on in the step after (touch-down), as the planner checked them."""
     from planner.plan import Plan
 
-    items: list[tuple[np.ndarray, dict]] = []
+    items: list[tuple[np.ndarray, dict, dict]] = []
     holds = np.array([h.position for h in terrain.holds])
     for path in sorted(folder.glob("*.json")):
         plan = Plan.load(path)
@@ -85,36 +90,50 @@ def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict]]
                 for limb, hold in other.items():
                     if limb not in stances[k]:
                         features.setdefault(limb, []).append(terrain.hold(hold))
-            items += [(np.asarray(q, dtype=float), features) for q in step.path]
+            items += [(np.asarray(q, dtype=float), features, stances[k]) for q in step.path]
     return items
 
 
 def bench_configurations(label: str, sc, items) -> dict[str, Any]:
-    """One row: both checkers over ``items`` [(q, active features)], alternating."""
+    """One row: both checkers and the planner's whole validity check over ``items``
+    [(q, active features, stance)], alternating per configuration."""
+    from planner import StancePlanner
+
     robot = sc.robot()
     hulls = CollisionChecker(robot, sc.terrain)
     exact = CollisionChecker(robot, sc.terrain, simplified=False)
-    features = [f for _, f in items]
-    for (q, _), f in zip(items, features, strict=True):  # warm-up (allocations, caches)
+    planner = StancePlanner(sc)  # default settings: test-sample, the default margin
+    validity = []
+    for _, f, contacts in items:
+        v = copy.copy(planner.validity(contacts))
+        v.features = f  # the swinging limb's features too, as the planner checked them
+        validity.append(v)
+    for (q, f, _), v in zip(items, validity, strict=True):  # warm-up (allocations, caches)
         hulls.in_collision(q, f)
         exact.in_collision(q, f)
-    t_hull, t_exact = [], []
-    unsafe = hull_only = exact_rejects = 0
-    for (q, _), f in zip(items, features, strict=True):
+        v.valid_q(q)
+    t_hull, t_exact, t_valid = [], [], []
+    unsafe = hull_only = exact_rejects = invalid = 0
+    for (q, f, _), v in zip(items, validity, strict=True):
         t0 = time.perf_counter()
         a = hulls.in_collision(q, f)
         t1 = time.perf_counter()
         b = exact.in_collision(q, f)
         t2 = time.perf_counter()
+        valid = v.valid_q(q)
+        t3 = time.perf_counter()
         t_hull.append(t1 - t0)
         t_exact.append(t2 - t1)
+        t_valid.append(t3 - t2)
         exact_rejects += b
         unsafe += b and not a
         hull_only += a and not b
+        invalid += not valid
     hull_us = statistics.median(t_hull) * 1e6
     exact_us = statistics.median(t_exact) * 1e6
     return {"scenario": label, "robot": robot.name, "checks": len(items),
             "hull_us": hull_us, "exact_us": exact_us, "speedup": exact_us / hull_us,
+            "validity_us": statistics.median(t_valid) * 1e6, "invalid": invalid,
             "exact_rejects": exact_rejects, "hull_only": hull_only, "unsafe": unsafe}
 
 
@@ -158,8 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(bench_configurations(f"{name} (plans)", sc, items))
     write_csv(out / "checks.csv", rows)
     (out / "checks.json").write_text(json.dumps(rows, indent=1))
-    cols = ["scenario", "robot", "checks", "hull_us", "exact_us", "speedup", "exact_rejects",
-            "hull_only", "unsafe"]
+    cols = ["scenario", "robot", "checks", "hull_us", "exact_us", "speedup", "validity_us",
+            "invalid", "exact_rejects", "hull_only", "unsafe"]
     text = markdown_table(rows, cols)
     (out / "checks.md").write_text(text)
     print(text)

@@ -142,7 +142,7 @@ class StanceValidity:
         t0 = perf_counter()
         try:
             j = q[7:]
-            out = (j < self._lower).any() or (j > self._upper).any()
+            out = bool(((j < self._lower) | (j > self._upper)).any())
             t = perf_counter()
             stats.time_limits += t - t0
             if out:

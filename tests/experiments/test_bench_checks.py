@@ -14,6 +14,8 @@ def test_quick_check_benchmark_compares_hulls_with_meshes(tmp_path):
     for r in rows:
         assert r["checks"] > 1 and r["hull_us"] > 0 and r["exact_us"] > 0
         assert r["unsafe"] == 0  # hulls contain the meshes
+        assert r["hull_only"] == 0  # a hull hit the meshes do not confirm is set aside
+        assert r["validity_us"] > 0 and 0 <= r["invalid"] <= r["checks"]
 
 
 def test_bad_plans_argument_is_one_error_line(tmp_path, capsys):
