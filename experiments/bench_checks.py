@@ -11,9 +11,10 @@ so that both see the same machine load, and through the planner's whole validity
 (:class:`planner.validity.StanceValidity` of a default :class:`planner.StancePlanner`: joint
 limits, the CM against the support region with the default margin, collisions on the hulls;
 ``validity_us``, and ``invalid`` the configurations it rejects). It reports the median time per
-check of each, the checkers' ratio, and how their verdicts compare: ``unsafe`` counts configurations the hulls accept and
-the meshes reject (must be 0: hulls contain meshes), ``hull_only`` the configurations only the
-hulls reject (the price of the simplification).
+check of each, the checkers' ratio, and how their verdicts compare: ``unsafe`` counts
+configurations the hulls accept and the meshes reject (must be 0: hulls contain meshes),
+``hull_only`` the configurations only the hulls reject (the price of the simplification; 0
+since a hull hit is confirmed on the exact geometries).
 """
 
 from __future__ import annotations
