@@ -8,8 +8,9 @@ the hold it lifts off or touches down on (:meth:`StanceValidity.swinging`). With
 ``torque_limits``, the motors must also hold it (rule 7, :mod:`robots.torques`: one SOCP of
 contact forces and joint torques, built once per stance, at each configuration that passed the
 other tests). The support region stays the fast necessary check: a CM outside it can be held by
-no torques. Order, cheapest first: limits and the CM (about 1 µs, a cache hit), collisions
-(30–600 µs; the climber's ~60–160 µs), the torque SOCP last (the climber's ~200–400 µs).
+no torques. Order, cheapest first: limits and the CM (a few µs, a cache hit), collisions
+(10–160 µs on start-stance samples and plan replays, ``experiments/bench_checks.py``), the
+torque SOCP last (the climber's ~200–400 µs).
 """
 
 from __future__ import annotations
