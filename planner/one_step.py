@@ -7,10 +7,9 @@ state-validity checker is :class:`planner.validity.StanceValidity` (joint limits
 through the stance's cached tester, collisions). The manifold is OMPL's ``AtlasStateSpace``
 (charts anchored at start and goal): with the ``ProjectedStateSpace`` OMPL's undamped Newton
 projection fails from most samples of this 18-D space (RRTConnect solved 0 of 5 stance
-problems, the atlas 5 of 5 in 14 ms). KPIECE1 is the default planner: on limb transitions
-(the harder problems, near collisions with the wall) it solved 5/5 in 0.25 s (median) where
-RRTConnect solved 3/5 in 1.9 s and PRM 1/5 (prototype measurements, climber-wall, 5 s
-limit). A direct on-manifold interpolation is tried first. The solution is simplified,
+problems, the atlas 5 of 5 in 14 ms). The default planner is a portfolio (:data:`PORTFOLIO`):
+RRTConnect for a third of the budget, then KPIECE1. A direct on-manifold interpolation is tried
+first. The solution is simplified,
 densified at the resolution the user sets, and every state re-checked (closure and validity).
 """
 
@@ -42,8 +41,25 @@ DENSIFY_CONTRACTION: float = 0.75
 (dimensionless) of the segment (0.5 on a flat manifold): the splits then shrink geometrically,
 and a segment whose midpoint projects far away fails instead of splitting without end."""
 
-PLANNERS = ("KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1")
-"""OMPL geometric planners one-step planning may use."""
+PORTFOLIO = "RRTConnect+KPIECE1"
+"""The default one-step planner: RRTConnect for the first :data:`FIRST_PLANNER_SHARE` of the
+budget, then KPIECE1 on the same atlas for the rest. Paired on the same one-step problems
+(each solved both ways inside real searches, session 9): RRTConnect alone solved more of the
+climber's (97 against 81 of 120, 20 s against 38 s in all; median success 0.05 s against
+0.16 s) but fewer of TALOS's on stairs (10 against 16 of 42); the portfolio matched KPIECE1
+there (25 against 24 of 66)."""
+
+PLANNERS = (PORTFOLIO, "KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1")
+"""OMPL geometric planners one-step planning may use ("A+B": A, then B; see
+:data:`PORTFOLIO`)."""
+
+FIRST_PLANNER_SHARE: float = 1 / 3
+"""Fraction (dimensionless) of a one-step budget the first planner of a portfolio gets."""
+
+RRT_CONNECT_RANGE: float = 1.0
+"""RRTConnect's largest extension (planner-coordinate distance: m and rad). OMPL's default
+(a fifth of the space's extent, which the ±π rotation bounds dominate) solved 3 of 5 climber
+transitions where 1.0 solved 13 of 15; 2.0 solved half as many of TALOS's on stairs."""
 
 
 @dataclass
@@ -121,7 +137,7 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
 
 def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.ndarray,
                   x_goal: np.ndarray, *, time_limit: float = 2.0,
-                  resolution: float = DEFAULT_RESOLUTION, planner: str = "KPIECE1",
+                  resolution: float = DEFAULT_RESOLUTION, planner: str = PORTFOLIO,
                   manifold: str = "atlas", base_range: float = 1.0,
                   use_ompl: bool = True) -> OneStepResult:
     """Plan from ``x_start`` to ``x_goal`` within one stance (both on its manifold, valid).
@@ -193,10 +209,19 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
             css.anchorChart(s)
             css.anchorChart(g)
         ss.setStartAndGoalStates(s, g)
-        ss.setPlanner(getattr(og, planner)(csi))
-        ss.setup()
-        remaining = max(0.05, time_limit - (time.perf_counter() - start))
-        solved = ss.solve(remaining)
+        names = planner.split("+")
+        for i, name in enumerate(names):
+            p = getattr(og, name)(csi)
+            if name == "RRTConnect":
+                p.setRange(RRT_CONNECT_RANGE)
+            ss.setPlanner(p)
+            ss.setup()
+            remaining = max(0.05, time_limit - (time.perf_counter() - start))
+            if i + 1 < len(names):
+                remaining *= FIRST_PLANNER_SHARE
+            solved = ss.solve(remaining)
+            if solved and ss.haveExactSolutionPath():
+                break
         if not (solved and ss.haveExactSolutionPath()):
             return OneStepResult(None, time.perf_counter() - start,
                                  validity.stats.checks - checks0, "no path in time")

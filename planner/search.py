@@ -37,7 +37,7 @@ from robots import (
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
 from .heuristic import GoalHeuristic, typical_step
-from .one_step import DEFAULT_RESOLUTION, plan_one_step, seed_ompl
+from .one_step import DEFAULT_RESOLUTION, PORTFOLIO, plan_one_step, seed_ompl
 from .plan import Plan
 from .plan_assembly import assemble_plan
 from .profile import Stage, StageProfile
@@ -72,7 +72,8 @@ class PlannerSettings:
     time_limit: float = 60.0
     seed: int = 0
     equilibrium: str = "test-sample"
-    planner: str = "KPIECE1"
+    planner: str = PORTFOLIO
+    """OMPL planner of the one-step motions (:data:`planner.one_step.PLANNERS`)."""
     resolution: float = DEFAULT_RESOLUTION
     step_time_limit: float = 0.6
     """OMPL's time (s) for one one-step motion (:func:`planner.plan_one_step`). Failures cost

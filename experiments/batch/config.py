@@ -11,7 +11,8 @@ Format (only ``[grid]`` is required; every other table and key is optional)::
                                         # paths: from the batch file's folder)
     seeds = [1, 2, 3]                   # or {first = 1, count = 10}; 1 ≤ seed < 2**32
     equilibrium = ["test-sample", "socp", "project", "polygon", "linear"]
-    planners = ["KPIECE1", "RRTConnect"]   # OMPL planners for one-step motions (default KPIECE1)
+    planners = ["KPIECE1", "RRTConnect"]   # OMPL planners of the one-step motions
+                                        # (default "RRTConnect+KPIECE1")
     time_limit = 60                     # s per search; a list makes it a grid dimension
 
     [settings]                          # planner.PlannerSettings fields; a list sweeps them
@@ -216,7 +217,7 @@ def _setting_values(name: str, value: Any, default: Any, path: str) -> tuple[Any
 def load_batch(path: str | Path) -> BatchConfig:
     """Read and check a batch file (raises :class:`BatchError` naming the file and key)."""
     from planner.equilibrium_backends import BACKENDS
-    from planner.one_step import PLANNERS
+    from planner.one_step import PLANNERS, PORTFOLIO
     from robots import load_scenario
     from robots.exceptions import RobotError
 
@@ -263,7 +264,7 @@ def load_batch(path: str | Path) -> BatchConfig:
         data[s] = scenario.source_data()
     backends = _names(grid["equilibrium"], "grid.equilibrium", spath, list(BACKENDS),
                       "equilibrium backend")
-    planners = _names(grid.get("planners", ["KPIECE1"]), "grid.planners", spath, list(PLANNERS),
+    planners = _names(grid.get("planners", [PORTFOLIO]), "grid.planners", spath, list(PLANNERS),
                       "planner")
     limits = tuple(_positive(v, "grid.time_limit", spath)
                    for v in _list(grid["time_limit"], "grid.time_limit", spath))

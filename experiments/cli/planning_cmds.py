@@ -9,6 +9,10 @@ from pathlib import Path
 
 from .common import UsageError, _ensure_parent, _nonnegative_float, _positive_float
 
+PLANNER_CHOICES = ("RRTConnect+KPIECE1", "KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1",
+                   "LBKPIECE1")
+"""``planner.one_step.PLANNERS``, default first (spelled out: the parser imports no planner)."""
+
 
 def add_planning_parsers(sub, epilog: str) -> None:
     """The ``plan``, ``view`` and ``verify`` subcommands' parsers."""
@@ -27,9 +31,9 @@ def add_planning_parsers(sub, epilog: str) -> None:
     plan.add_argument("--equilibrium", default="test-sample",
                       choices=("test-sample", "socp", "project", "polygon", "linear"),
                       help="equilibrium test of the validity checker (default test-sample)")
-    plan.add_argument("--planner", default="KPIECE1",
-                      choices=("KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1"),
-                      help="OMPL planner for one-step motions (default KPIECE1)")
+    plan.add_argument("--planner", default=PLANNER_CHOICES[0], choices=PLANNER_CHOICES,
+                      help=f"OMPL planner for one-step motions (default {PLANNER_CHOICES[0]}: "
+                           "RRTConnect for a third of each motion's time, then KPIECE1)")
     plan.add_argument("--resolution", type=_positive_float("--resolution"), default=0.05,
                       help="largest step between path configurations, m or rad (default 0.05)")
     plan.add_argument("--heuristic-weight", type=_nonnegative_float("--heuristic-weight"),

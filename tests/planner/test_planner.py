@@ -485,3 +485,48 @@ def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch)
     stuck = children(True)
     assert stuck and all(planner._spread(c) <= spread + 1e-6 for c in stuck)
     assert any(planner._spread(c) > spread + 1e-6 for c in children(False))
+
+
+def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wall, monkeypatch):
+    """RRTConnect gets the first share of the budget and KPIECE1 the rest when RRTConnect
+    finds nothing (here nothing can be found: every state but the two ends is invalid)."""
+    import planner.one_step as one_step
+    from experiments.cli.planning_cmds import PLANNER_CHOICES
+
+    assert PlannerSettings().planner == one_step.PORTFOLIO == PLANNER_CHOICES[0]
+    assert PLANNER_CHOICES == one_step.PLANNERS
+    sc, q0 = wall
+    planner = StancePlanner(sc, PlannerSettings(seed=0))
+    kin = planner.kinematics(sc.start_stance)
+    x0 = sc.robot().to_x(q0)
+    target = kin.com(x0)[:2] + np.array([0.0, 0.06])
+    goal = project_to_manifold(kin, x0, com_target=target, max_iterations=200).x
+    validity = planner.validity(sc.start_stance)
+    ends = [x0, goal]
+
+    class OnlyTheEnds:
+        stats, profile = validity.stats, validity.profile
+
+        def __call__(self, x):
+            return any(np.allclose(x, e, atol=1e-9) for e in ends)
+
+    built = []
+    real = one_step._ompl
+
+    def recording():
+        ob, og, ou = real()
+
+        class Planners:
+            def __getattr__(self, name):
+                attr = getattr(og, name)
+                if name in ("RRTConnect", "KPIECE1"):
+                    def make(si):
+                        built.append(name)
+                        return attr(si)
+                    return make
+                return attr
+        return ob, Planners(), ou
+
+    monkeypatch.setattr(one_step, "_ompl", recording)
+    res = plan_one_step(kin, OnlyTheEnds(), x0, goal, time_limit=0.3)
+    assert res.path is None and built == ["RRTConnect", "KPIECE1"]
