@@ -42,19 +42,22 @@ DENSIFY_CONTRACTION: float = 0.75
 and a segment whose midpoint projects far away fails instead of splitting without end."""
 
 PORTFOLIO = "RRTConnect+KPIECE1"
-"""The default one-step planner: RRTConnect for the first :data:`FIRST_PLANNER_SHARE` of the
-budget, then KPIECE1 on the same atlas for the rest. Paired on the same one-step problems
-(each solved both ways inside real searches, session 9): RRTConnect alone solved more of the
-climber's (97 against 81 of 120, 20 s against 38 s in all; median success 0.05 s against
-0.16 s) but fewer of TALOS's on stairs (10 against 16 of 42); the portfolio matched KPIECE1
-there (25 against 24 of 66)."""
+"""The default one-step planner: RRTConnect for :data:`FIRST_PLANNER_SHARE` of the budget, then,
+if it found nothing, KPIECE1 on the same atlas with the whole budget (so a motion KPIECE1
+would solve alone is not lost; a failure costs a third more). Paired on the same one-step
+problems (each solved both ways inside real searches, session 9): RRTConnect alone solved
+more of the climber's (97 against 81 of 120, 20 s against 38 s in all; median success 0.05 s
+against 0.16 s) but fewer of TALOS's on stairs (10 against 16 of 42). With KPIECE1 given only
+the rest of the budget TALOS matched per call (25 against 24 of 66) but one talos-stairs seed
+of the suite was not found in 60 s (KPIECE1 alone: 9.3 s)."""
 
 PLANNERS = (PORTFOLIO, "KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1", "LBKPIECE1")
 """OMPL geometric planners one-step planning may use ("A+B": A, then B; see
 :data:`PORTFOLIO`)."""
 
 FIRST_PLANNER_SHARE: float = 1 / 3
-"""Fraction (dimensionless) of a one-step budget the first planner of a portfolio gets."""
+"""Time of each planner of a portfolio but the last, as a fraction (dimensionless) of the
+one-step budget; the last gets the whole budget."""
 
 RRT_CONNECT_RANGE: float = 1.0
 """RRTConnect's largest extension (planner-coordinate distance: m and rad). OMPL's default
@@ -216,9 +219,11 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                 p.setRange(RRT_CONNECT_RANGE)
             ss.setPlanner(p)
             ss.setup()
-            remaining = max(0.05, time_limit - (time.perf_counter() - start))
             if i + 1 < len(names):
-                remaining *= FIRST_PLANNER_SHARE
+                remaining = FIRST_PLANNER_SHARE * time_limit
+            else:  # the last planner gets the whole budget, as if it were alone
+                remaining = max(0.05, time_limit - (time.perf_counter() - start)
+                                + (len(names) - 1) * FIRST_PLANNER_SHARE * time_limit)
             solved = ss.solve(remaining)
             if solved and ss.haveExactSolutionPath():
                 break

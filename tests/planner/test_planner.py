@@ -488,8 +488,9 @@ def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch)
 
 
 def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wall, monkeypatch):
-    """RRTConnect gets the first share of the budget and KPIECE1 the rest when RRTConnect
-    finds nothing (here nothing can be found: every state but the two ends is invalid)."""
+    """RRTConnect gets the first share of the budget and KPIECE1 the whole budget when
+    RRTConnect finds nothing (here nothing can be found: every state but the two ends is
+    invalid)."""
     import planner.one_step as one_step
     from experiments.cli.planning_cmds import PLANNER_CHOICES
 
