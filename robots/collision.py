@@ -52,9 +52,9 @@ SAMPLE_SPACING: float = 0.005
 rule; penetration between samples is under spacing²/(8·curvature radius)."""
 
 COAL_DISTANCE_TOLERANCE: float = 1e-5
-"""Smallest distance (m) coal must report between an end body's geometry and a terrain box for
-the feature rule to skip the body's samples against that box (a margin over the accuracy of
-coal's GJK distance)."""
+"""Security margin (m) of an active limb's end-body geometry (not a sphere) against a terrain
+box: coal reports the pair, and the feature rule examines its samples, when they are closer
+than this (a margin over the accuracy of coal's GJK); farther apart, no sample can be inside."""
 
 CLUSTERS_PER_AXIS: int = 8
 """A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
