@@ -336,7 +336,10 @@ class CollisionChecker:
         self.hull_false_hits = 0
         """Of those, the ones the exact geometries found apart (the hulls' price, not paid)."""
         self._frames = dict(robot.limb_frames)
+        # Contact geometry as arrays, made once (the properties build them per call).
         self._contact_centre = {limb: g.centre for limb, g in robot.contact_geometry.items()}
+        self._contact_corners = {limb: g.local_points
+                                 for limb, g in robot.contact_geometry.items()}
         self._normals: dict[tuple[float, float, float], np.ndarray] = {}
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
@@ -390,11 +393,10 @@ class CollisionChecker:
         """Whether points are within ``radius`` (m) of the limb's feature on ``hold``, both
         where q puts it and where the hold places it."""
         geometry: ContactGeometry = self.robot.contact_geometry[limb]
-        frame = self.robot.model.frames[self._frames[limb]]
-        M = self._data.oMi[frame.parentJoint] * frame.placement
+        M = self._feature_placement(limb)
         R2 = radius ** 2
         if geometry.is_surface:
-            corners = geometry.local_points
+            corners = self._contact_corners[limb]
             near = within_polygon((points - M.translation) @ M.rotation, corners, radius)
             if near.any():
                 idx = np.flatnonzero(near)
@@ -407,8 +409,7 @@ class CollisionChecker:
                 p_t, R_t, _ = target
                 near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, radius)
             return near
-        contact = (M.rotation @ self._contact_centre[limb] + M.translation
-                   - geometry.radius * self._normal(hold))
+        contact = self._contact_point(limb, hold, M)
         near = np.sum((points - contact) ** 2, axis=1) <= R2
         return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
 
@@ -448,23 +449,25 @@ class CollisionChecker:
             for hold in holds)
         return near and depth <= PENETRATION_TOLERANCE, depth, near
 
-    def _normal(self, hold: Hold) -> np.ndarray:
-        """The hold's normal as an array (made once per normal)."""
+    def _feature_placement(self, limb: str) -> pin.SE3:
+        """The limb's end frame at the last query's kinematics."""
+        frame = self.robot.model.frames[self._frames[limb]]
+        return self._data.oMi[frame.parentJoint] * frame.placement
+
+    def _contact_point(self, limb: str, hold: Hold, M: pin.SE3) -> np.ndarray:
+        """Where a point contact's foot sphere meets ``hold`` with its end frame at M."""
         nu = self._normals.get(hold.normal)
         if nu is None:
             nu = self._normals[hold.normal] = hold.nu
-        return nu
+        return (M.rotation @ self._contact_centre[limb] + M.translation
+                - self.robot.contact_geometry[limb].radius * nu)
 
     def _point_near_feature(self, limb: str, hold: Hold, point: np.ndarray,
                             radius: float) -> bool:
         """:meth:`_near_feature` for one point (a point contact in scalar arithmetic)."""
-        geometry: ContactGeometry = self.robot.contact_geometry[limb]
-        if geometry.is_surface:
+        if self.robot.contact_geometry[limb].is_surface:
             return bool(self._near_feature(limb, hold, point[None, :], radius)[0])
-        frame = self.robot.model.frames[self._frames[limb]]
-        M = self._data.oMi[frame.parentJoint] * frame.placement
-        contact = (M.rotation @ self._contact_centre[limb] + M.translation
-                   - geometry.radius * self._normal(hold))
+        contact = self._contact_point(limb, hold, self._feature_placement(limb))
         p = point.tolist()
         return (math.dist(p, contact.tolist()) <= radius
                 and math.dist(p, hold.position) <= radius)
