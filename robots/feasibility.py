@@ -27,6 +27,9 @@ class FeasibilityReport:
     collisions: tuple[tuple[str, str], ...]
     cm: tuple[float, float, float]
     cm_in_region: bool
+    """The CM is at least ``margin`` inside the support region."""
+    margin: float = 0.0
+    """The margin (m) asked for."""
 
     @property
     def feasible(self) -> bool:
@@ -44,7 +47,9 @@ class FeasibilityReport:
         if self.collisions:
             out.append("collision: " + ", ".join(f"{a}-{b}" for a, b in self.collisions[:3]))
         if not self.cm_in_region:
-            out.append(f"CM {np.round(self.cm, 3).tolist()} outside the support region")
+            where = (f"less than the margin {self.margin:g} m inside" if self.margin > 0
+                     else "outside")
+            out.append(f"CM {np.round(self.cm, 3).tolist()} {where} the support region")
         return out
 
 
@@ -59,7 +64,7 @@ def check(kin: StanceKinematics, checker: CollisionChecker, cache: TestSampleCac
     com = robot.com(q)
     return FeasibilityReport(err, robot.within_limits(q), pairs, tuple(com.tolist()),
                              bool(cache.contains(com[:2], margin=margin) if margin
-                                  else cache.contains(com[:2])))
+                                  else cache.contains(com[:2])), float(margin))
 
 
 def region_target(cache: TestSampleCache, near: np.ndarray | None = None,
@@ -93,14 +98,31 @@ def region_target(cache: TestSampleCache, near: np.ndarray | None = None,
     return best + inset * (centre - best)
 
 
+START_CM_INSET: float = 0.2
+"""Fraction (dimensionless) of the way from the CM (or, outside the region, its nearest point
+of the inner polygon) to the inner polygon's centroid at which the start search aims the CM."""
+
+
+def _inward_target(cache: TestSampleCache, cm: np.ndarray) -> np.ndarray:
+    """The start search's CM target (see :data:`START_CM_INSET`)."""
+    target = region_target(cache, near=cm, inset=START_CM_INSET)
+    if len(cache.inner) >= 3 and cache.contains(cm):
+        target = target + START_CM_INSET * (cache.inner.mean(axis=0) - target)
+    return target
+
+
 def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int = 30,
                              margin: float = 0.0) -> tuple[np.ndarray, FeasibilityReport]:
     """A feasible configuration of the scenario's start stance, from its initial guess, with
     its CM at least ``margin`` (m) inside the support region.
 
-    Projects the guess onto the stance manifold with the CM pulled to the middle of the
-    support region, then retries from perturbed guesses. Raises
-    :class:`NoFeasibleConfiguration` saying what failed last.
+    Projects the guess onto the stance manifold; if its CM is not ``margin`` inside the
+    support region, pulls the CM towards the region's middle (:func:`region_target` from the
+    CM, moved START_CM_INSET of the way to the inner polygon's centroid even when the CM is
+    already inside, where the margin may still be missing), first with the posture held near
+    the guess, then with the CM task alone (a posture pull competes with the CM task: on a 70°
+    wall it kept the CM 4 mm inside, short of a 1 cm margin); then retries from perturbed
+    guesses. Raises :class:`NoFeasibleConfiguration` saying what failed last.
     """
     robot = scenario.robot()
     kin = StanceKinematics(robot, scenario.terrain, scenario.start_stance)
@@ -117,7 +139,8 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
             x0[3:6] += rng.normal(0, 0.1, 3)
             x0[6:] += rng.normal(0, 0.3, robot.n_joints)
         target = None
-        for gain in (0.1, 0.3):  # as projected; then with the CM pulled into the region
+        # As projected; then with the CM pulled inwards, the posture held, then free.
+        for gain in (0.1, 0.3, 0.0):
             res = project_to_manifold(kin, x0, com_target=target, posture=posture,
                                       posture_gain=gain, max_iterations=300)
             if not res.success:
@@ -128,7 +151,8 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
                 return q, last
             if last.cm_in_region:
                 break
-            target = region_target(cache, near=np.array(last.cm[:2]))
+            if target is None:
+                target = _inward_target(cache, np.array(last.cm[:2]))
             x0 = res.x
     reason = "; ".join(last.reasons()) if last else "no projection onto the stance converged"
     raise NoFeasibleConfiguration(f"{scenario.name}: no feasible start configuration found "

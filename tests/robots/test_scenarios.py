@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from equilibrium import TestSampleCache
 from experiments.cli import main
 from robots import (
     Box,
     CollisionChecker,
     NoFeasibleConfiguration,
+    StanceKinematics,
     ScenarioError,
     Terrain,
     UnknownHold,
@@ -36,6 +39,25 @@ def test_every_shipped_scenario_has_a_feasible_start(name):
     q, report = find_start_configuration(sc, margin=0.01)  # the planner's default margin
     assert report.feasible, report.reasons()
     assert sc.robot().within_limits(q)
+
+
+def test_a_start_within_the_margin_of_the_edge_is_pulled_inside(tmp_path):
+    """climber-wall's start stance on another 70° wall: projected as guessed, the CM lands
+    4 mm inside the region's edge. The start search must pull it the margin inside, although
+    the CM is already in the region (it used to aim at the CM itself there, and the posture
+    pull held it back), and say "margin" when it cannot."""
+    text = (Path(__file__).parents[2] / "robots" / "scenarios" / "climber-wall.toml").read_text()
+    text = text.replace("seed = 3", "seed = 11\noptions = { steepness_deg = 70.0 }")
+    sc = load_scenario(write(tmp_path, text))
+    _, loose = find_start_configuration(sc, margin=0.0)
+    assert loose.feasible
+    q, report = find_start_configuration(sc, margin=0.01)
+    assert report.feasible, report.reasons()
+    kin = StanceKinematics(sc.robot(), sc.terrain, sc.start_stance)
+    cache = TestSampleCache(kin.equilibrium_stance())
+    assert cache.contains(sc.robot().com(q)[:2], margin=0.01)
+    with pytest.raises(NoFeasibleConfiguration, match="less than the margin 5 m inside"):
+        find_start_configuration(sc, margin=5.0, attempts=2)
 
 
 def test_collisions_are_found_and_standing_contacts_ignored():
