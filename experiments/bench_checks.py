@@ -10,7 +10,9 @@ two :class:`robots.CollisionChecker` s — the planner's (``simplified``: convex
 so that both see the same machine load, and through the planner's whole validity check
 (:class:`planner.validity.StanceValidity` of a default :class:`planner.StancePlanner`: joint
 limits, the CM against the support region with the default margin, collisions on the hulls;
-``validity_us``, and ``invalid`` the configurations it rejects). It reports the median time per
+``validity_us``, and ``invalid`` the configurations it rejects; ``validity_alone_us``: the
+same checks in a pass of their own, as the planner runs them, with no exact-mesh check in
+between to evict the caches). It reports the median time per
 check of each, the checkers' ratio, and how their verdicts compare: ``unsafe`` counts
 configurations the hulls accept and the meshes reject (must be 0: hulls contain meshes),
 ``hull_only`` the configurations only the hulls reject (the price of the simplification; 0
@@ -130,11 +132,17 @@ def bench_configurations(label: str, sc, items) -> dict[str, Any]:
         unsafe += b and not a
         hull_only += a and not b
         invalid += not valid
+    t_alone = []
+    for (q, _, _), v in zip(items, validity, strict=True):
+        t0 = time.perf_counter()
+        v.valid_q(q)
+        t_alone.append(time.perf_counter() - t0)
     hull_us = statistics.median(t_hull) * 1e6
     exact_us = statistics.median(t_exact) * 1e6
     return {"scenario": label, "robot": robot.name, "checks": len(items),
             "hull_us": hull_us, "exact_us": exact_us, "speedup": exact_us / hull_us,
-            "validity_us": statistics.median(t_valid) * 1e6, "invalid": invalid,
+            "validity_us": statistics.median(t_valid) * 1e6,
+            "validity_alone_us": statistics.median(t_alone) * 1e6, "invalid": invalid,
             "exact_rejects": exact_rejects, "hull_only": hull_only, "unsafe": unsafe}
 
 
@@ -179,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     write_csv(out / "checks.csv", rows)
     (out / "checks.json").write_text(json.dumps(rows, indent=1))
     cols = ["scenario", "robot", "checks", "hull_us", "exact_us", "speedup", "validity_us",
-            "invalid", "exact_rejects", "hull_only", "unsafe"]
+            "validity_alone_us", "invalid", "exact_rejects", "hull_only", "unsafe"]
     text = markdown_table(rows, cols)
     (out / "checks.md").write_text(text)
     print(text)

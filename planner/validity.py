@@ -10,7 +10,9 @@ contact forces and joint torques, built once per stance, at each configuration t
 other tests). The support region stays the fast necessary check: a CM outside it can be held by
 no torques. Order, cheapest first: limits and the CM (a few µs, a cache hit), collisions
 (10–160 µs on start-stance samples and plan replays, ``experiments/bench_checks.py``), the
-torque SOCP last (the climber's ~200–400 µs).
+torque SOCP last (the climber's ~200–400 µs). The CM's forward kinematics, computed in the
+collision checker's data, also place the geometries
+(:meth:`robots.CollisionChecker.in_collision_at_kinematics`): one pass per check.
 """
 
 from __future__ import annotations
@@ -105,7 +107,12 @@ class StanceValidity:
         self._lower = robot.lower - LIMIT_TOLERANCE
         self._upper = robot.upper + LIMIT_TOLERANCE
         self._model = robot.model
-        self._data = robot.model.createData()
+        if checker.robot.model.nq != robot.model.nq or checker.robot.name != robot.name:
+            raise ValueError(f"the collision checker is {checker.robot.name}'s, not "
+                             f"{robot.name}'s")
+        # One forward kinematics pass per check: the CM's, in the checker's data, places the
+        # geometries too (CollisionChecker.in_collision_at_kinematics).
+        self._data = checker.data
         self.torque_limits = bool(torque_limits)
         self.limits = (limits if limits is not None or not torque_limits
                        else joint_torque_limits(robot))
@@ -143,7 +150,8 @@ class StanceValidity:
         t0 = perf_counter()
         try:
             j = q[7:]
-            out = bool(((j < self._lower) | (j > self._upper)).any())
+            # count_nonzero: the same test as .any(), at half its cost on 12–32 joints.
+            out = np.count_nonzero(np.less(j, self._lower) | np.greater(j, self._upper)) > 0
             t = perf_counter()
             stats.time_limits += t - t0
             if out:
@@ -164,7 +172,7 @@ class StanceValidity:
             if not inside:
                 stats.equilibrium_failures += 1
                 return False
-            collides = self.checker.in_collision(q, self.features)
+            collides = self.checker.in_collision_at_kinematics(q, self.features)
             t = perf_counter()
             stats.time_collisions += t - t1
             if collides:

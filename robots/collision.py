@@ -24,6 +24,12 @@ same placements, so a check that reports nothing costs one pass in C++:
   must each, when inside the box, be within the feature radius of the limb's feature (as it is
   at q, and as the hold places it) and no deeper than the tolerance; a sphere is judged exactly
   from its nearest box point (:meth:`CollisionChecker._sphere_verdict`).
+
+Terrain boxes out of the robot's reach are set aside (:meth:`CollisionChecker._cull`: a bound
+on the distance from the root to any geometry, :func:`_reach`, and a centre moved only when the
+root has gone CULL_SLACK from it): they could never be reported, and each costs the broad phase
+its bounding box, its sort and its pairs' margins on every query (the climber's 62–86 boxes,
+of which about 30 stay).
 """
 
 from __future__ import annotations
@@ -60,6 +66,15 @@ CLUSTERS_PER_AXIS: int = 8
 """A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
 two sample spacings); a cell's bounding sphere culls its points against each box."""
 
+CULL_SLACK: float = 0.1
+"""Distance (m) the robot's root may move from where the terrain boxes were last culled
+(:meth:`CollisionChecker._cull`) before they are culled again; a box is kept when it is within
+the robot's reach plus this slack of that point, so a larger slack culls less but less often."""
+
+CULL_CUSHION: float = 0.01
+"""Distance (m) added to the bound of a culled box, beyond the largest security margin, so that
+a box set aside is farther than any margin from every robot point by more than GJK's accuracy."""
+
 BROAD_PHASE = pin.BroadPhaseManager_SSaPCollisionManager
 """Coal's broad phase for the checker's pairs: static sweep and prune. On start-stance samples
 it took 12.6 µs per climber query against the dynamic AABB tree's 21.7 µs (TALOS 40 against
@@ -87,6 +102,34 @@ def _subtree(robot: Robot, joint: int) -> set[int]:
         if robot.model.parents[j] in out:
             out.add(j)
     return out
+
+
+def _reach(robot: Robot, gm: pin.GeometryModel) -> float | None:
+    """An upper bound (m) on the distance from the root joint's origin (``q[:3]``) to any point
+    of the robot's geometries in ``gm``, over all configurations: along each kinematic chain,
+    the lengths of the joint placements' translations (a revolute joint turns about its
+    origin), then the geometry's placement and bounding radius. ``None`` unless the root is a
+    free flyer placed at the origin and every other joint is revolute."""
+    model = robot.model
+    if (model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer"
+            or not model.jointPlacements[1].isIdentity()):
+        return None
+    chain = [0.0] * model.njoints
+    for j in range(2, model.njoints):
+        if not model.joints[j].shortname().startswith("JointModelR"):
+            return None
+        chain[j] = chain[model.parents[j]] + float(np.linalg.norm(
+            model.jointPlacements[j].translation))
+    reach = 0.0
+    for obj in gm.geometryObjects:
+        if obj.parentJoint == 0:
+            continue
+        obj.geometry.computeLocalAABB()
+        P = obj.placement
+        centre = P.translation + P.rotation @ np.asarray(obj.geometry.aabb_center, dtype=float)
+        reach = max(reach, chain[obj.parentJoint] + float(np.linalg.norm(centre))
+                    + float(obj.geometry.aabb_radius))
+    return reach
 
 
 def _fibonacci_sphere(radius: float, spacing: float) -> np.ndarray:
@@ -344,6 +387,7 @@ class CollisionChecker:
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
         self.checks = 0
+        self._culling_tables()
 
     # ------------------------------------------------------------------ pairs
     def _feature_tables(self) -> None:
@@ -370,6 +414,66 @@ class CollisionChecker:
                     self._feature_margin[k] = (-SURFACE_TOLERANCE if g in self._sphere_radius
                                                else COAL_DISTANCE_TOLERANCE)
                     ks.append(k)
+
+    def _culling_tables(self) -> None:
+        """What :meth:`_cull` needs: the radius (m) around its centre within which a box is
+        kept (the robot's reach, the slack, the largest security margin or break distance of
+        any pair, the cushion; ``None``, no culling, when :func:`_reach` has no bound)."""
+        reach = _reach(self.robot, self.geometry_model)
+        requests = self.geometry_data.collisionRequests
+        margin = max([*self._collision_margin, *self._feature_margin,
+                      *(r.break_distance for r in requests)])
+        self._cull_radius = (None if reach is None
+                             else reach + CULL_SLACK + max(margin, 0.0) + CULL_CUSHION)
+        self._box_rotation_array = np.array(self._box_rotation).reshape(-1, 3, 3)
+        self._box_kept = np.ones(len(self.terrain_geoms), dtype=bool)
+        self._cull_centre: list[float] | None = None
+
+    def _cull(self, q: np.ndarray) -> None:
+        """Set aside (``disableCollision``) the terrain boxes out of the robot's reach at q.
+
+        Boxes are culled around a centre, the root's position when it was last done, and
+        kept when within :attr:`_cull_radius` of it; while the root stays within CULL_SLACK of
+        the centre, every robot point is within its reach plus the slack of it, so a box set
+        aside is farther than any pair's security margin from the robot and could never be
+        reported: verdicts are those of the whole terrain."""
+        radius = self._cull_radius
+        if radius is None:
+            return
+        root = q[:3].tolist()
+        centre = self._cull_centre
+        if centre is not None and math.dist(root, centre) <= CULL_SLACK:
+            return
+        local = np.einsum("kji,kj->ki", self._box_rotation_array,
+                          np.array(root) - self._box_centre)
+        excess = np.maximum(np.abs(local) - self._box_half, 0.0)
+        kept = np.sum(excess ** 2, axis=1) <= radius ** 2
+        self._set_kept(kept)
+        self._cull_centre = root
+
+    def _set_kept(self, kept: np.ndarray) -> None:
+        """Enable the terrain boxes flagged in ``kept``, disable the others.
+
+        The broad phase unregisters a disabled object after it has recomputed the bounds of
+        the others, and coal's SSaP finds the object by a binary search over the bounds as
+        they were last sorted: with the robot moved since, the search can miss it and the
+        manager's lists go corrupt (a segmentation fault). So the manager is first updated
+        (sorted) at the current placements, and updated again at the same placements with the
+        new flags."""
+        changed = np.flatnonzero(kept != self._box_kept)
+        self._box_kept = kept
+        if not len(changed):
+            return
+        self.broadphase.update(False)
+        objects = self.geometry_model.geometryObjects
+        for b in changed:
+            objects[self.terrain_geoms[b]].disableCollision = not bool(kept[b])
+        self.broadphase.update(False)
+
+    def _uncull(self) -> None:
+        """Bring every terrain box back (the next :meth:`_cull` culls afresh)."""
+        self._set_kept(np.ones(len(self.terrain_geoms), dtype=bool))
+        self._cull_centre = None
 
     def _activate(self, limbs: frozenset[str]) -> None:
         """Put the terrain pairs of these limbs' end bodies under the feature rule."""
@@ -524,15 +628,41 @@ class CollisionChecker:
         return out
 
     # ------------------------------------------------------------------ queries
+    @property
+    def data(self) -> pin.Data:
+        """The Pinocchio data whose kinematics place the geometries (see
+        :meth:`in_collision_at_kinematics`)."""
+        return self._data
+
     def in_collision(self, q: np.ndarray, features: ActiveFeatures | None = None) -> bool:
         """Whether q breaks the rule: a collision outside the active features (``features``:
         limb → holds, see :data:`ActiveFeatures`; none: no geometry may touch)."""
-        features = features or {}
-        self._activate(frozenset(features))
-        self.checks += 1
+        features = self._prepare(q, features)
         return (pin.computeCollisions(self.robot.model, self._data, self.broadphase,
                                       self._first_hit, q)
                 and self._confirmed(features))
+
+    def in_collision_at_kinematics(self, q: np.ndarray,
+                                   features: ActiveFeatures | None = None) -> bool:
+        """:meth:`in_collision` at q whose forward kinematics are already in :attr:`data`
+        (``pin.centerOfMass(model, checker.data, q, False)`` computes them, say): the joint
+        placements are not computed again, only the geometries' from them."""
+        features = self._prepare(q, features)
+        pin.updateGeometryPlacements(self.robot.model, self._data, self.geometry_model,
+                                     self.geometry_data)
+        self.broadphase.update(False)
+        return pin.computeCollisions(self.broadphase, self._first_hit) and self._confirmed(
+            features)
+
+    def _prepare(self, q: np.ndarray, features: ActiveFeatures | None) -> ActiveFeatures:
+        """Before a query at q: the features' limbs activated (compared by their keys, no set
+        built when they are unchanged), the terrain culled, the query counted."""
+        features = features or {}
+        if features.keys() != self._active:
+            self._activate(frozenset(features))
+        self._cull(q)
+        self.checks += 1
+        return features
 
     def _exact_pair_collides(self, k: int) -> bool:
         """Whether pair k's exact geometries collide where the last query placed them."""
@@ -578,6 +708,7 @@ class CollisionChecker:
         """Names of the geometry pairs breaking the rule at q (for messages and tests)."""
         features = features or {}
         self._activate(frozenset(features))
+        self._uncull()  # this pass reads every pair's result: none may be stale
         pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
                               self.geometry_data, q, False)
         out = []
