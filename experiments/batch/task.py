@@ -176,10 +176,12 @@ def _plan(task: Task) -> dict[str, Any]:
     from robots.scenario import scenario_from_dict
 
     scenario = scenario_from_dict(task.scenario_data, task.scenario)
-    q0, _ = find_start_configuration(scenario, seed=task.seed)
     settings = PlannerSettings(time_limit=task.time_limit, seed=task.seed,
                                equilibrium=task.equilibrium, planner=task.planner,
                                **task.settings)
+    # At the planner's margin, as `stanceplan plan` does: a start found at margin 0 may have
+    # its CM within the margin of the region's edge, and the search then refuses it.
+    q0, _ = find_start_configuration(scenario, seed=task.seed, margin=settings.margin)
     t0 = time.perf_counter()
     result = StancePlanner(scenario, settings).solve(q0)
     elapsed = time.perf_counter() - t0

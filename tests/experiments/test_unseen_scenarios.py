@@ -29,3 +29,17 @@ def test_every_unseen_scenario_has_a_start_at_the_planners_margin(path):
     assert sc.description
     _, report = find_start_configuration(sc, seed=1, margin=DEFAULT_MARGIN)
     assert report.feasible, report.reasons()
+
+
+def test_a_batch_task_starts_at_the_planners_margin():
+    """The 70° wall's start found at margin 0 has its CM 4 mm from the region's edge: a batch
+    task that looked for its start without the margin had the search refuse it ("the start
+    configuration is not valid") on every seed, where `stanceplan plan` found plans."""
+    from experiments.batch.config import load_batch
+    from experiments.batch.task import run_task
+
+    batch = load_batch(BATCHES / "unseen.toml")
+    task = next(t for t in batch.tasks() if t.scenario == "climber-wall70" and t.seed == 1)
+    data = {**task.to_dict(), "time_limit": 30.0, "verify": False}
+    row = run_task(data)
+    assert row["status"] == "found", row["message"]
