@@ -37,7 +37,13 @@ from robots import (
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
 from .heuristic import GoalHeuristic, typical_step
-from .one_step import DEFAULT_RESOLUTION, PORTFOLIO, plan_one_step, seed_ompl
+from .one_step import (
+    DEFAULT_RESOLUTION,
+    FIRST_PLANNER_SHARE,
+    PORTFOLIO,
+    plan_one_step,
+    seed_ompl,
+)
 from .plan import Plan
 from .plan_assembly import assemble_plan
 from .profile import Stage, StageProfile
@@ -219,15 +225,21 @@ class StancePlanner(TransitionSampling):
 
     # ------------------------------------------------------------------ sampling
     def _one_step(self, contacts: Contacts, a: np.ndarray, b: np.ndarray,
-                  deadline: float) -> list[np.ndarray] | None:
+                  deadline: float, quick: bool = False) -> list[np.ndarray] | None:
+        """A one-step path in ``contacts`` from a to b (:func:`plan_one_step`), or ``None``.
+        With ``quick``, a portfolio runs only its first planner, for its share of the budget
+        (:data:`planner.one_step.FIRST_PLANNER_SHARE`); a single planner runs as usual."""
         t0 = time.perf_counter()
         self.stats.one_step_calls += 1
-        budget = min(self.settings.step_time_limit, deadline - time.perf_counter())
+        planner, limit = self.settings.planner, self.settings.step_time_limit
+        if quick and "+" in planner:
+            planner, limit = planner.split("+")[0], FIRST_PLANNER_SHARE * limit
+        budget = min(limit, deadline - time.perf_counter())
         if budget <= 0:
             return None
         res = plan_one_step(self.kinematics(contacts), self.validity(contacts), a, b,
                             time_limit=budget, resolution=self.settings.resolution,
-                            planner=self.settings.planner)
+                            planner=planner)
         self.stats.time_one_step += time.perf_counter() - t0
         if res.path is None:
             self.stats.one_step_failures += 1
@@ -238,8 +250,16 @@ class StancePlanner(TransitionSampling):
         """A one-step path in ``contacts`` from a to b while ``limb`` swings from ``lift_off``
         (or from the air) to ``touch_down``: the direct path, else through lifted waypoints
         (straight lift-off and touch-down; in between the feature along the straight segment,
-        :meth:`_swing_line`, else OMPL), else OMPL from a to b. The
-        caller holds :meth:`StanceValidity.swinging` for the limb."""
+        :meth:`_swing_line`, else OMPL), else OMPL from a to b, quick (:meth:`_one_step`:
+        the portfolio's first planner only). The caller holds
+        :meth:`StanceValidity.swinging` for the limb.
+
+        Why quick: that fallback runs when a lifted waypoint cannot be found or a segment
+        through them failed, and it failed about 60 % of the time, each failure costing the
+        portfolio's whole 0.8 s (a quarter of climber-traverse's and talos-stairs' planning
+        time). With RRTConnect's 0.2 s alone, side by side on seeds 1-10 of both, the summed
+        planning time fell from 174 to 100 s (climber-traverse) and from 170 to 109 s
+        (talos-stairs), all found (docs/NOTES.md, session 10)."""
         validity, kin = self.validity(contacts), self.kinematics(contacts)
         t0 = time.perf_counter()
         direct = plan_one_step(kin, validity, a, b, resolution=self.settings.resolution,
@@ -286,7 +306,7 @@ class StancePlanner(TransitionSampling):
             else:
                 self.stats.swing_waypoint_paths += 1
                 return path
-        return self._one_step(contacts, a, b, deadline)
+        return self._one_step(contacts, a, b, deadline, quick=True)
 
     # ------------------------------------------------------------------ the goal
     def _approach_goal(self, node: _Node, deadline: float) -> _Node | None:

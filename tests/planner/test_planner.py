@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import time
 from pathlib import Path
 
 import numpy as np
@@ -531,3 +532,33 @@ def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wa
     monkeypatch.setattr(one_step, "_ompl", recording)
     res = plan_one_step(kin, OnlyTheEnds(), x0, goal, time_limit=0.3)
     assert res.path is None and built == ["RRTConnect", "KPIECE1"]
+
+
+def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkeypatch):
+    """When no lifted waypoint can be found, the end-to-end OMPL fallback runs only the
+    portfolio's first planner for its share of the budget (it failed ~60 % of the time at the
+    whole 0.8 s); a single planner setting keeps its whole budget."""
+    import planner.search as search
+    from planner.one_step import FIRST_PLANNER_SHARE, OneStepResult
+
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
+    calls = []
+
+    def recording(kin, validity, a, b, *, time_limit=2.0, planner=None, use_ompl=True,
+                  **kwargs):
+        calls.append((use_ompl, planner, time_limit))
+        return OneStepResult(None, 0.0, 0)
+
+    monkeypatch.setattr(search, "plan_one_step", recording)
+    monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
+    hold = sc.start_stance[limb]
+    deadline = time.perf_counter() + 60.0
+    assert planner._swing(rest, limb, hold, hold, x0, x0, deadline) is None
+    step = planner.settings.step_time_limit
+    assert calls[0][0] is False  # the direct path first
+    assert calls[1][:2] == (True, "RRTConnect")
+    assert calls[1][2] == pytest.approx(FIRST_PLANNER_SHARE * step)
+    calls.clear()
+    planner.settings.planner = "KPIECE1"
+    planner._swing(rest, limb, hold, hold, x0, x0, deadline)
+    assert calls[1][:2] == (True, "KPIECE1") and calls[1][2] == pytest.approx(step)
