@@ -539,26 +539,41 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
     portfolio's first planner for its share of the budget (it failed ~60 % of the time at the
     whole 0.8 s); a single planner setting keeps its whole budget."""
     import planner.search as search
-    from planner.one_step import FIRST_PLANNER_SHARE, OneStepResult
+    from planner.one_step import FIRST_PLANNER_SHARE
 
     sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
     calls = []
+    real = search.plan_one_step
 
-    def recording(kin, validity, a, b, *, time_limit=2.0, planner=None, use_ompl=True,
-                  **kwargs):
-        calls.append((use_ompl, planner, time_limit))
-        return OneStepResult(None, 0.0, 0)
+    def recording(kin, validity, a, b, *, time_limit=2.0, planner=search.PORTFOLIO,
+                  use_ompl=True, **kwargs):
+        calls.append((use_ompl, planner, time_limit))  # then the real planner (OMPL) runs
+        return real(kin, validity, a, b, time_limit=time_limit, planner=planner,
+                    use_ompl=use_ompl, **kwargs)
+
+    kin = planner.kinematics(rest)
+    goal = project_to_manifold(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.03, 0.0]),
+                               max_iterations=200).x
+    validity = planner.validity(rest)
+    ends = [x0, goal]
+
+    class OnlyTheEnds:  # every state but the two ends invalid: no path, OMPL runs its budget
+        stats, profile = validity.stats, validity.profile
+
+        def __call__(self, x):
+            return any(np.allclose(x, e, atol=1e-9) for e in ends)
 
     monkeypatch.setattr(search, "plan_one_step", recording)
     monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
+    monkeypatch.setattr(planner, "validity", lambda contacts: OnlyTheEnds())
     hold = sc.start_stance[limb]
     deadline = time.perf_counter() + 60.0
-    assert planner._swing(rest, limb, hold, hold, x0, x0, deadline) is None
+    assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
     step = planner.settings.step_time_limit
     assert calls[0][0] is False  # the direct path first
     assert calls[1][:2] == (True, "RRTConnect")
     assert calls[1][2] == pytest.approx(FIRST_PLANNER_SHARE * step)
     calls.clear()
     planner.settings.planner = "KPIECE1"
-    planner._swing(rest, limb, hold, hold, x0, x0, deadline)
+    planner._swing(rest, limb, hold, hold, x0, goal, deadline)
     assert calls[1][:2] == (True, "KPIECE1") and calls[1][2] == pytest.approx(step)
