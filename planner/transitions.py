@@ -60,6 +60,17 @@ fraction (dimensionless) of the limb's reach: between two of them the path is in
 joint space, so the feature strays from the segment by a fraction of this."""
 
 
+SAMPLE_STALL_WINDOW: int = 4
+"""Stall window (iterations, :func:`robots.project_to_manifold`'s ``stall_window``) of the
+transition samples' inverse kinematics; the default (10) stays for projections that must
+succeed (paths, the start). Four: an unobstructed CM task at the default ``com_weight`` (0.3)
+falls to 0.7⁴ = 24 % of its error in four iterations, twice past the stall test's 50 %. Most
+samples end by a stall (a CM target the contacts keep out of reach, a hold out of reach), so
+the window is most of their cost: paired on the same calls of real searches (climber-traverse
+seed 3, talos-stairs seed 3, climber-wall seed 2), 4 instead of 10 cut the samples' time by
+51-62 %, as many valid (225, 84, 90 against 222, 82, 68; docs/NOTES.md, session 11)."""
+
+
 LIFT_RISE_FRACTIONS: tuple[float, ...] = (1.0, 0.5, 0.0)
 """Fractions (dimensionless) of the height difference between a swing's two holds at which a
 lifted waypoint is tried in turn, the whole difference first (:meth:`TransitionSampling._lift`)."""
@@ -149,8 +160,16 @@ class TransitionSampling:
                 self.stats.guided_samples += 1
                 with Stage(profile, "ik"):
                     res = project_to_manifold(kin, x_from, com_target=target, posture=x_from,
-                                              posture_gain=0.05, max_iterations=80)
-                if res.success and check(res.x):
+                                              posture_gain=0.05, max_iterations=80,
+                                              stall_window=SAMPLE_STALL_WINDOW)
+                if not res.success:
+                    # The contacts are out of reach from x_from: the CM targets differ only in
+                    # the secondary task, and the contacts are polished alone at the end, so
+                    # the others fail too (none of 1109 did, paired, on six searches of four
+                    # scenarios; docs/NOTES.md, session 11). Random starts may still reach.
+                    self.stats.guided_unreachable += 1
+                    break
+                if check(res.x):
                     self.stats.guided_successes += 1
                     return res.x
             for _ in range(self.settings.random_samples):

@@ -44,15 +44,14 @@ MAX_STEP: float = 0.3
 
 STALL_WINDOW: int = 10
 """Iterations over which :func:`project_to_manifold`'s CM task, and its contacts' error, must
-make progress ..."""
+make progress (by default: ``stall_window``) ..."""
 
 STALL_DECREASE: float = 0.5
 """... by at least this fraction of its error (the CM task converges geometrically at
-``com_weight`` per iteration, 97 % in ten at 0.3, and the contacts' Newton steps faster, when
-nothing stops them), or the CM target is given up and the contacts polished alone, and
-contacts that stall alone fail: a hold out of reach (Newton then settles at the least-squares
-posture) used to cost the full iteration budget, 90 iterations per failed transition sample on
-TALOS's stairs."""
+``com_weight`` per iteration, and the contacts' Newton steps faster, when nothing stops them),
+or the CM target is given up and the contacts polished alone, and contacts that stall alone
+fail: a hold out of reach (Newton then settles at the least-squares posture) used to cost the
+full iteration budget, 90 iterations per failed transition sample on TALOS's stairs."""
 
 
 @dataclass(frozen=True)
@@ -268,7 +267,8 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
                         com_target: np.ndarray | None = None, com_weight: float = 0.3,
                         posture: np.ndarray | None = None, posture_gain: float = 0.0,
                         tolerance: float = PROJECTION_TOLERANCE,
-                        max_iterations: int = PROJECTION_MAX_ITERATIONS) -> ProjectionResult:
+                        max_iterations: int = PROJECTION_MAX_ITERATIONS,
+                        stall_window: int = STALL_WINDOW) -> ProjectionResult:
     """Damped Newton projection of x0 onto the stance manifold, within joint limits.
 
     Args:
@@ -280,6 +280,8 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
         posture, posture_gain: optional null-space pull towards a posture (planner coords).
         tolerance: success when every contact coordinate is within it (m).
         max_iterations: iteration limit.
+        stall_window: iterations over which each task must make progress
+            (:func:`_stalled`; a sampler that only wants a valid configuration gives up sooner).
     """
     robot = kin.robot
     x = clamp_joints(robot, np.asarray(x0, dtype=float))
@@ -303,7 +305,8 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
             com_done = com_errors[-1] < COM_TOLERANCE
         if err <= tolerance and com_done:
             return ProjectionResult(True, x, it, err)
-        if it == max_iterations or _stalled(com_errors) or _stalled(errors):
+        if it == max_iterations or _stalled(com_errors, stall_window) \
+                or _stalled(errors, stall_window):
             break
         # Joints at a limit that the step would push further out are frozen (their columns
         # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
@@ -336,7 +339,8 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
         x = clamp_joints(robot, x + step)
     if secondary:
         # The secondary tasks may keep the contacts from converging: polish closure alone.
-        polished = project_to_manifold(kin, x, tolerance=tolerance, max_iterations=max_iterations)
+        polished = project_to_manifold(kin, x, tolerance=tolerance, max_iterations=max_iterations,
+                                       stall_window=stall_window)
         polished.iterations += it
         return polished
     return ProjectionResult(False, x, it, err)
@@ -351,14 +355,14 @@ def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x if info == 0 else np.linalg.solve(A, b)
 
 
-def _stalled(errors: list[float]) -> bool:
+def _stalled(errors: list[float], window: int = STALL_WINDOW) -> bool:
     """Whether a task has stopped converging: its error fell by less than
-    :data:`STALL_DECREASE` over the last :data:`STALL_WINDOW` iterations (a CM target the
+    :data:`STALL_DECREASE` over the last ``window`` iterations (a CM target the
     contacts or the joint limits keep out of reach, contacts that the secondary tasks keep
     from their holds; the contacts are then polished alone)."""
-    if len(errors) <= STALL_WINDOW:
+    if len(errors) <= window:
         return False
-    return errors[-1] > (1.0 - STALL_DECREASE) * errors[-1 - STALL_WINDOW]
+    return errors[-1] > (1.0 - STALL_DECREASE) * errors[-1 - window]
 
 
 def limb_contacts(kin: StanceKinematics) -> dict[str, int]:

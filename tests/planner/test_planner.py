@@ -577,3 +577,53 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
     planner.settings.planner = "KPIECE1"
     planner._swing(rest, limb, hold, hold, x0, goal, deadline)
     assert calls[1][:2] == (True, "KPIECE1") and calls[1][2] == pytest.approx(step)
+
+
+def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(monkeypatch):
+    """When a transition sample's first projection cannot reach the contacts (a hold beyond
+    the leg's reach with the other feet planted), its other CM targets, which differ only in
+    the secondary task, are not tried: one guided projection, then the random samples."""
+    import planner.transitions as transitions
+
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
+    foot = robot.limb_positions(robot.to_q(x0))[limb]
+    far = max(range(len(sc.terrain.holds)),
+              key=lambda h: float(np.linalg.norm(sc.terrain.hold(h).r - foot)))
+    assert np.linalg.norm(sc.terrain.hold(far).r - foot) > 2.0 * robot.limb_reach[limb]
+    guided = []
+    real = transitions.project_to_manifold
+
+    def counting(kin, x, **kwargs):
+        guided.append(kwargs.get("com_target") is not None)
+        return real(kin, x, **kwargs)
+
+    monkeypatch.setattr(transitions, "project_to_manifold", counting)
+    check = planner.validity(rest)
+    with check.swinging(limb, [sc.start_stance[limb], far]):
+        t2 = planner._sample(planner.kinematics({**rest, limb: far}), x0, check, rest,
+                             keep_cm=True)
+    assert t2 is None
+    assert guided == [True]
+    assert planner.stats.guided_unreachable == 1
+    assert planner.stats.random_samples == planner.settings.random_samples
+
+
+def test_a_shorter_stall_window_gives_up_sooner_on_a_hold_out_of_reach_only():
+    """``stall_window``: on a hold out of reach the projection fails either way, sooner with a
+    short window; on a reachable one it converges to the same configuration."""
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
+    foot = robot.limb_positions(robot.to_q(x0))[limb]
+    holds = sorted(range(len(sc.terrain.holds)),
+                   key=lambda h: float(np.linalg.norm(sc.terrain.hold(h).r - foot)))
+    near, far = sc.start_stance[limb], holds[-1]
+    for hold, reachable in ((near, True), (far, False)):
+        kin = planner.kinematics({**rest, limb: hold})
+        target = kin.com(x0)[:2]
+        long_ = project_to_manifold(kin, x0, com_target=target, max_iterations=80)
+        short = project_to_manifold(kin, x0, com_target=target, max_iterations=80,
+                                    stall_window=4)
+        assert long_.success is short.success is reachable
+        if reachable:
+            assert np.allclose(long_.x, short.x, atol=1e-5)
+        else:
+            assert short.iterations < long_.iterations
