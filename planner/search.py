@@ -8,7 +8,9 @@ touching b). A free limb can also be added to a hold directly (one stance change
 configurations are sampled the way the support region suggests (:mod:`planner.transitions`).
 Failed transitions are remembered; the frontier is ordered by f = g + w·h, g the stance
 changes so far and h the heuristic (:class:`planner.heuristic.GoalHeuristic`, replaceable).
-When a stance's region reaches a CM goal, the CM is moved into it within that stance.
+When a stance's region reaches a CM goal, the CM is moved into it within that stance. Once the
+goal is reached, two moves of one limb in a row are merged into one where a direct swing is
+found (:mod:`planner.shortcut`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from .one_step import (
 from .plan import Plan
 from .plan_assembly import assemble_plan
 from .profile import Stage, StageProfile
+from .shortcut import merge_consecutive_moves
 from .transitions import TransitionSampling
 from .validity import StanceValidity, ValidityStats, stance_key
 
@@ -129,6 +132,12 @@ class SearchStats:
     """Children whose one-step paths were planned (when first popped: lazy edges)."""
     lazy_edges_failed: int = 0
     """... and those whose paths could not be planned (the child is dropped)."""
+    moves_merged: int = 0
+    """Pairs of moves of one limb in a row merged into one once the goal was reached
+    (:func:`planner.shortcut.merge_consecutive_moves`: two stance changes fewer each)."""
+    merges_tried: int = 0
+    time_merging: float = 0.0
+    """Seconds spent merging moves (part of ``time_total``)."""
     guide_failures: int = 0
     """Guiding-cache queries Clarabel could not decide (those samples fall back to random
     ones; the stance is skipped when its region cannot be started)."""
@@ -196,6 +205,7 @@ class StancePlanner(TransitionSampling):
         self._stances: dict[tuple, Stance] = {}
         self._failed: set[tuple] = set()
         self._holds = np.array([h.position for h in self.terrain.holds])
+        self._deadline = time.perf_counter() + self.settings.time_limit
 
     # ------------------------------------------------------------------ per-stance objects
     def kinematics(self, contacts: Contacts) -> StanceKinematics:
@@ -578,6 +588,7 @@ class StancePlanner(TransitionSampling):
         """Search until the goal is reached or the time limit passes."""
         started = time.perf_counter()
         deadline = started + self.settings.time_limit
+        self._deadline = deadline
         seed_ompl(self.settings.seed)
         if q_start is None:
             q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed,
@@ -650,6 +661,8 @@ class StancePlanner(TransitionSampling):
 
     def _result(self, node: _Node | None, started: float, message: str,
                 best: _Node | None = None) -> PlanResult:
+        chain = None if node is None else merge_consecutive_moves(
+            self, self._chain(node), self._deadline)
         self.stats.time_total = time.perf_counter() - started
         stats = {"search": self.stats.to_dict(), "validity": self.validity_stats.to_dict(),
                  # Exclusive seconds per stage (planner.profile); they sum to time_total.
@@ -664,18 +677,24 @@ class StancePlanner(TransitionSampling):
         if best is not None and node is None:
             stats["best_stance_changes"] = best.g
             stats["best_heuristic"] = self._h(best)
-        if node is None:
+        if node is None or chain is None:
             return PlanResult(False, None, stats, message)
-        plan = self._plan_from(node, stats)
+        plan = self._plan_from(chain, stats)
         return PlanResult(True, plan, stats, message)
 
-    def _plan_from(self, node: _Node, stats: dict[str, Any]) -> Plan:
+    @staticmethod
+    def _chain(node: _Node) -> list[_Node]:
+        """The nodes from the start to ``node``."""
         chain = []
         n: _Node | None = node
         while n is not None:
             chain.append(n)
             n = n.parent
         chain.reverse()
+        return chain
+
+    def _plan_from(self, chain: list[_Node], stats: dict[str, Any]) -> Plan:
+        node = chain[-1]
         steps = [step for n in chain[1:] for step in n.steps]
         return assemble_plan(self.robot, self.terrain, steps, (node.contacts, node.x),
                              start=self.scenario.start_stance, margin=self.settings.margin,
