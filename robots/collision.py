@@ -13,9 +13,11 @@ and every robot–terrain pair, on the convex hulls of the meshes
 is judged by its own test; if it passes it is set aside and the broad phase asked again at the
 same placements, so a check that reports nothing costs one pass in C++:
 
-* a self pair, or a terrain pair of a body that is not an active limb's end body: a collision,
-  unless its hulls are involved (reported within their security margin) and its exact
-  geometries are apart; so the hulls are a filter and never reject what the meshes accept;
+* a self pair, or a terrain pair of a body that is not an active limb's end body: reported
+  within the hulls' security margin (every pair has it: coal's boolean query misses shallow
+  penetrations of primitives as well as of hulls), a collision when its exact geometries
+  collide (coal's collide with contacts); so the hulls are a filter and never reject what the
+  meshes accept;
 * a terrain pair of an active limb's end body (the body carrying its end frame and any body
   below it) is reported when a sphere is more than the surface tolerance into the box or
   another geometry within :data:`COAL_DISTANCE_TOLERANCE` of it, and goes to the feature rule:
@@ -332,8 +334,12 @@ class CollisionChecker:
                 gm.addCollisionPair(pin.CollisionPair(g, t))
         self.geometry_model = gm
         self.geometry_data = pin.GeometryData(gm)
-        if simplified:
-            apply_hull_margin(gm, self.geometry_data)
+        # Coal's boolean collision query (GJK without contacts, the broad phase's) misses
+        # shallow penetrations of convex shapes: of hulls (a 0.04-0.7 mm torso-arm one, session
+        # 4), and of primitives too (the climber's coxa cylinder 0.5 mm into a ledge box,
+        # reported free; climber-traverse seed 3, session 11). So every pair is reported within
+        # HULL_SECURITY_MARGIN and confirmed by coal's collide with contacts (GJK and EPA).
+        apply_hull_margin(gm, self.geometry_data, every_pair=True)
         self._data = robot.model.createData()
         self._pair_index = {(p.first, p.second): k for k, p in enumerate(gm.collisionPairs)}
         self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)
@@ -364,15 +370,13 @@ class CollisionChecker:
         self.broadphase = BROAD_PHASE(robot.model, gm, self.geometry_data)
         self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
         self._feature_tables()
-        # A pair with a convex hull in it is confirmed on the exact geometries when its hulls
-        # (with their security margin) collide: hulls are the filter, meshes the verdict.
+        # A pair is confirmed on the exact geometries when the broad phase reports it within
+        # the security margin: hulls (and the margin) are the filter, the meshes and
+        # primitives, with contacts, the verdict.
         self._exact_geometry: list[coal.CollisionGeometry] = [
             exact.geometryObjects[g].geometry
             if g < exact.ngeoms and isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
             else gm.geometryObjects[g].geometry for g in range(gm.ngeoms)]
-        self._hull_pair = [
-            any(isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
-                for g in (p.first, p.second)) for p in gm.collisionPairs]
         self._exact_request = coal.CollisionRequest()
         self.hull_confirmations = 0
         """Hull-pair collisions the exact geometries were asked to confirm."""
@@ -688,8 +692,6 @@ class CollisionChecker:
                 if self._feature_on[k]:
                     if self._pair_violation(k, features) is not None:
                         return True
-                elif not self._hull_pair[k]:
-                    return True
                 else:
                     self.hull_confirmations += 1
                     if self._exact_pair_collides(k):
@@ -720,7 +722,7 @@ class CollisionChecker:
                 violation = self._pair_violation(k, features)
                 if violation is not None:
                     out.append((violation.geometry, f"terrain_{violation.terrain}"))
-            elif not self._hull_pair[k] or self._exact_pair_collides(k):
+            elif self._exact_pair_collides(k):
                 p = gm.collisionPairs[k]
                 out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
                                  for g in (p.first, p.second)))

@@ -69,11 +69,13 @@ def _hull(geometry) -> coal.CollisionGeometry | None:
     return geometry.convex
 
 
-def apply_hull_margin(gm: pin.GeometryModel, gd: pin.GeometryData) -> None:
-    """Give every pair with a convex hull the HULL_SECURITY_MARGIN (in ``gd``'s requests)."""
+def apply_hull_margin(gm: pin.GeometryModel, gd: pin.GeometryData,
+                      every_pair: bool = False) -> None:
+    """Give every pair with a convex hull (``every_pair``: every pair) the
+    HULL_SECURITY_MARGIN (in ``gd``'s requests)."""
     for k, pair in enumerate(gm.collisionPairs):
-        if any(isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
-               for g in (pair.first, pair.second)):
+        if every_pair or any(isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
+                             for g in (pair.first, pair.second)):
             gd.collisionRequests[k].security_margin = HULL_SECURITY_MARGIN
 
 

@@ -275,3 +275,45 @@ def test_the_feature_rule_culls_nothing_it_would_reject(name):
         # The same verdict as the path without the first broad phase (every pair).
         assert checker.in_collision(q, features) == bool(checker.colliding_pairs(q, features))
     assert 5 < rejected < 55  # both verdicts occur: the test can fail
+
+
+SHALLOW_COXA_Q = [
+    0.006377372566, -0.232038838096, 0.590763290333, -0.131361936923, 0.665650135297,
+    0.072687988252, 0.731006426286, -0.609651447016, -0.911126542426, 1.662914044719,
+    -0.653106675074, -0.503139211952, 1.742747632234, -0.358927361181, -1.078762367286,
+    1.764131067462, 0.999603181477, 0.541829631153, 2.598640507546
+]
+"""A climber-traverse configuration (seed 3 of a session-11 search, standing on holds 3, 18
+and 16, fr swinging from hold 1 to 9) whose hl_coxa cylinder is 0.5 mm inside the box of ledge
+2_3: coal's boolean query (GJK without contacts) reports the pair free."""
+
+
+@pytest.mark.parametrize("simplified", [True, False])
+def test_a_shallow_primitive_penetration_is_a_collision(simplified):
+    """Both checkers report the coxa cylinder 0.5 mm inside a ledge (coal's signed distance),
+    though coal's boolean query, the broad phase's, misses it: every pair is reported within
+    the security margin and confirmed with contacts. verify found it (0.42 mm)."""
+    import coal
+    import pinocchio as pin
+
+    scenario = load_scenario("climber-traverse")
+    robot = scenario.robot()
+    checker = CollisionChecker(robot, scenario.terrain, simplified=simplified)
+    q = np.array(SHALLOW_COXA_Q)
+    features = stance_features(scenario.terrain, {"fl": 3, "hl": 18, "hr": 16})
+    features["fr"] = [scenario.terrain.hold(1), scenario.terrain.hold(9)]
+    gm, gd = checker.geometry_model, pin.GeometryData(checker.geometry_model)
+    k = next(k for k, p in enumerate(gm.collisionPairs)
+             if {gm.geometryObjects[p.first].name, gm.geometryObjects[p.second].name}
+             == {"hl_coxa_0", "terrain_ledge_2_3"})
+    pin.updateGeometryPlacements(robot.model, robot.model.createData(), gm, gd, q)
+    assert pin.computeDistance(gm, gd, k).min_distance < -4e-4
+    boolean = coal.CollisionRequest()
+    boolean.enable_contact = False
+    a, b = (gm.collisionPairs[k].first, gm.collisionPairs[k].second)
+    placed = [coal.Transform3s(gd.oMg[g].rotation, gd.oMg[g].translation) for g in (a, b)]
+    assert not coal.collide(gm.geometryObjects[a].geometry, placed[0],
+                            gm.geometryObjects[b].geometry, placed[1], boolean,
+                            coal.CollisionResult())
+    assert checker.in_collision(q, features)
+    assert ("hl_coxa_0", "terrain_ledge_2_3") in checker.colliding_pairs(q, features)
