@@ -112,6 +112,8 @@ class SearchStats:
     transitions_memoized: int = 0
     guided_samples: int = 0
     guided_successes: int = 0
+    patient_retries: int = 0
+    patient_successes: int = 0
     guided_unreachable: int = 0
     """Guided samples whose contacts could not be reached from where they started (the
     sample's other CM targets are then skipped: :meth:`TransitionSampling._sample`)."""

@@ -172,6 +172,19 @@ class TransitionSampling:
                 if check(res.x):
                     self.stats.guided_successes += 1
                     return res.x
+            else:
+                if targets:
+                    # Every target reached the contacts but none was valid: the first once
+                    # more, with the default stall window (a humanoid's CM moving over a sole
+                    # may converge only after a pause the short window takes for a stall).
+                    self.stats.patient_retries += 1
+                    with Stage(profile, "ik"):
+                        res = project_to_manifold(kin, x_from, com_target=targets[0],
+                                                  posture=x_from, posture_gain=0.05,
+                                                  max_iterations=80)
+                    if res.success and check(res.x):
+                        self.stats.patient_successes += 1
+                        return res.x
             for _ in range(self.settings.random_samples):
                 self.stats.random_samples += 1
                 with Stage(profile, "projection"):
