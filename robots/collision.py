@@ -379,9 +379,11 @@ class CollisionChecker:
             else gm.geometryObjects[g].geometry for g in range(gm.ngeoms)]
         self._exact_request = coal.CollisionRequest()
         self.hull_confirmations = 0
-        """Hull-pair collisions the exact geometries were asked to confirm."""
+        """Reported pairs (hulls or primitives, within the security margin) the exact
+        geometries were asked to confirm."""
         self.hull_false_hits = 0
-        """Of those, the ones the exact geometries found apart (the hulls' price, not paid)."""
+        """Of those, the ones the exact geometries found apart (the margin's price, not
+        paid)."""
         self._frames = dict(robot.limb_frames)
         # Contact geometry as arrays, made once (the properties build them per call).
         self._contact_centre = {limb: g.centre for limb, g in robot.contact_geometry.items()}

@@ -112,7 +112,7 @@ def build_model(plan: Plan) -> VerifyModel:
         if not model.existJointName(joint) or model.joints[model.getJointId(joint)].nq != 1:
             raise PlanFileError(f"reference_joints: no revolute or prismatic joint {joint!r}")
         q_ref[model.joints[model.getJointId(joint)].idx_q] = float(value)
-    gdata = pin.GeometryData(gmodel)
+    gdata = exact_geometry_data(gmodel)
     pin.computeCollisions(model, data, gmodel, gdata, q_ref, False)
     dropped = []
     for k in reversed(range(len(gmodel.collisionPairs))):
@@ -122,5 +122,15 @@ def build_model(plan: Plan) -> VerifyModel:
                             gmodel.geometryObjects[pair.second].name))
             gmodel.removeCollisionPair(pair)
     mass = float(sum(inertia.mass for inertia in model.inertias))
-    return VerifyModel(model, data, gmodel, pin.GeometryData(gmodel), mass, limbs, frames,
+    return VerifyModel(model, data, gmodel, exact_geometry_data(gmodel), mass, limbs, frames,
                        sorted(dropped), reference)
+
+
+def exact_geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:
+    """Geometry data whose collision queries compute contacts (GJK then EPA): coal's boolean
+    query, Pinocchio's default, misses shallow penetrations of convex shapes (a cylinder
+    0.5 mm into a box reported free; docs/NOTES.md, session 11)."""
+    gdata = pin.GeometryData(gmodel)
+    for request in gdata.collisionRequests:
+        request.enable_contact = True
+    return gdata

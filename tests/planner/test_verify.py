@@ -494,3 +494,33 @@ def test_verify_imports_none_of_the_planners_checks():
                 assert not name.startswith(forbidden), (path.name, name)
                 if name.startswith("robots"):
                     assert name == "robots.physical_rules", (path.name, name)
+
+
+
+def test_the_verifiers_collision_queries_see_a_shallow_penetration():
+    """The climber's coxa cylinder 0.5 mm into a ledge box, where a session-11 plan put it:
+    coal's boolean query, Pinocchio's default, reports no collision; the verifier's geometry
+    data (contacts computed) does."""
+    from planner.verify.model import exact_geometry_data
+    from robots import CollisionChecker, load_scenario
+    from tests.robots.test_contact_rule import SHALLOW_COXA_Q
+
+    scenario = load_scenario("climber-traverse")
+    robot = scenario.robot()
+    checker = CollisionChecker(robot, scenario.terrain, simplified=False)
+    src, src_data = checker.geometry_model, pin.GeometryData(checker.geometry_model)
+    pin.updateGeometryPlacements(robot.model, robot.model.createData(), src, src_data,
+                                 np.array(SHALLOW_COXA_Q))
+    gm = pin.GeometryModel()
+    for name in ("hl_coxa_0", "terrain_ledge_2_3"):
+        g = src.getGeometryId(name)
+        gm.addGeometryObject(pin.GeometryObject(name, 0, 0, src_data.oMg[g],
+                                                src.geometryObjects[g].geometry))
+    gm.addCollisionPair(pin.CollisionPair(0, 1))
+    model = pin.Model()
+    data = model.createData()
+    q = np.zeros(0)
+    plain = pin.GeometryData(gm)
+    assert not pin.computeCollisions(model, data, gm, plain, q, False)
+    assert pin.computeDistance(gm, plain, 0).min_distance < -4e-4
+    assert pin.computeCollisions(model, data, gm, exact_geometry_data(gm), q, False)
