@@ -128,6 +128,9 @@ class SearchStats:
     swing_waypoint_paths: int = 0
     swing_line_paths: int = 0
     """Swings whose flight went along the task-space segment (no OMPL)."""
+    placements_unapproached: int = 0
+    """Placements of a free limb given up with no path from above the hold (no quick
+    fallback: :meth:`StancePlanner._swing`)."""
     goal_approaches: int = 0
     """Plans ended by a move of the CM into the goal within the last stance."""
     lazy_edges_planned: int = 0
@@ -265,9 +268,16 @@ class StancePlanner(TransitionSampling):
         """A one-step path in ``contacts`` from a to b while ``limb`` swings from ``lift_off``
         (or from the air) to ``touch_down``: the direct path, else through lifted waypoints
         (straight lift-off and touch-down; in between the feature along the straight segment,
-        :meth:`_swing_line`, else OMPL), else OMPL from a to b, quick (:meth:`_one_step`:
-        the portfolio's first planner only). The caller holds
+        :meth:`_swing_line`, else OMPL), else, for a limb that lifts off a hold, OMPL from a to
+        b, quick (:meth:`_one_step`: the portfolio's first planner only). The caller holds
         :meth:`StanceValidity.swinging` for the limb.
+
+        A free limb placed from the air (``lift_off`` ``None``) has no such fallback: when its
+        touch-down cannot be approached from above the hold, or OMPL found no way to that
+        approach, the placement fails. The fallback never placed one: 0 of 31 tries on
+        talos-stairs and talos-walk (seeds 1-5, docs/NOTES.md, session 12), each costing the
+        first planner's whole 0.2 s (0.25 s with its set-up), and a hand that cannot come
+        down onto a rail from above has no straight touch-down to make contact with.
 
         Why quick: that fallback runs when a lifted waypoint cannot be found or a segment
         through them failed, and it failed about 60 % of the time, each failure costing the
@@ -321,6 +331,9 @@ class StancePlanner(TransitionSampling):
             else:
                 self.stats.swing_waypoint_paths += 1
                 return path
+        if lift_off is None:
+            self.stats.placements_unapproached += 1
+            return None
         return self._one_step(contacts, a, b, deadline, quick=True)
 
     # ------------------------------------------------------------------ the goal

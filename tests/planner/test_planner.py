@@ -579,6 +579,49 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
     assert calls[1][:2] == (True, "KPIECE1") and calls[1][2] == pytest.approx(step)
 
 
+def test_a_placement_from_the_air_without_an_approach_from_above_runs_no_fallback(monkeypatch):
+    """A free limb placed on a hold (``lift_off`` None) whose touch-down has no lifted
+    waypoint fails after the direct path: the quick OMPL fallback never placed one (0 of 27
+    tries on TALOS's hands, docs/NOTES.md, session 12). A limb that lifts off a hold keeps
+    it (the test above)."""
+    import planner.search as search
+
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
+    calls = []
+    real = search.plan_one_step
+
+    def recording(kin, validity, a, b, *, use_ompl=True, **kwargs):
+        calls.append(use_ompl)
+        return real(kin, validity, a, b, use_ompl=use_ompl, **kwargs)
+
+    kin = planner.kinematics(rest)
+    goal = project_to_manifold(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.03, 0.0]),
+                               max_iterations=200).x
+    validity = planner.validity(rest)
+    ends = [x0, goal]
+
+    class OnlyTheEnds:  # every state but the two ends invalid: the direct path fails
+        stats, profile = validity.stats, validity.profile
+
+        def __call__(self, x):
+            return any(np.allclose(x, e, atol=1e-9) for e in ends)
+
+    monkeypatch.setattr(search, "plan_one_step", recording)
+    monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
+    monkeypatch.setattr(planner, "validity", lambda contacts: OnlyTheEnds())
+    hold = sc.start_stance[limb]
+    deadline = time.perf_counter() + 60.0
+    one_step_calls = planner.stats.one_step_calls
+    assert planner._swing(rest, limb, None, hold, x0, goal, deadline) is None
+    assert calls == [False]  # the direct path only
+    assert planner.stats.placements_unapproached == 1
+    assert planner.stats.one_step_calls == one_step_calls
+    calls.clear()
+    assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
+    assert calls == [False, True]  # a move: the direct path, then the quick fallback
+    assert planner.stats.placements_unapproached == 1
+
+
 def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(monkeypatch):
     """When a transition sample's first projection cannot reach the contacts (a hold beyond
     the leg's reach with the other feet planted), its other CM targets, which differ only in
