@@ -434,6 +434,14 @@ class CollisionChecker:
         self._box_rotation_array = np.array(self._box_rotation).reshape(-1, 3, 3)
         self._box_kept = np.ones(len(self.terrain_geoms), dtype=bool)
         self._cull_centre: list[float] | None = None
+        # Which pairs are active, as GeometryData.setActiveCollisionPairs reads it (upper
+        # triangle, geometry × geometry): those active when built, but the boxes' set aside.
+        gm, gd = self.geometry_model, self.geometry_data
+        self._pair_map_built = np.zeros((gm.ngeoms, gm.ngeoms), dtype=bool)
+        for pair, active in zip(gm.collisionPairs, gd.activeCollisionPairs, strict=True):
+            i, j = sorted((pair.first, pair.second))
+            self._pair_map_built[i, j] = bool(active)
+        self._box_geoms = np.array(self.terrain_geoms, dtype=int)
 
     def _cull(self, q: np.ndarray) -> None:
         """Set aside (``disableCollision``) the terrain boxes out of the robot's reach at q.
@@ -465,7 +473,14 @@ class CollisionChecker:
         they were last sorted: with the robot moved since, the search can miss it and the
         manager's lists go corrupt (a segmentation fault). So the manager is first updated
         (sorted) at the current placements, and updated again at the same placements with the
-        new flags."""
+        new flags.
+
+        The pairs of a box set aside are deactivated too (one C++ pass,
+        ``setActiveCollisionPairs``): every broad-phase update walks all pairs to find each
+        object's security margin, and an inactive pair is passed over at its first test,
+        before the two geometry objects are read (on the climber, 666 of 1 162 pairs are
+        culled's: 0.20 → 0.16 M instructions per check, with the call below, callgrind,
+        docs/NOTES.md session 12)."""
         changed = np.flatnonzero(kept != self._box_kept)
         self._box_kept = kept
         if not len(changed):
@@ -474,6 +489,11 @@ class CollisionChecker:
         objects = self.geometry_model.geometryObjects
         for b in changed:
             objects[self.terrain_geoms[b]].disableCollision = not bool(kept[b])
+        pair_map = self._pair_map_built.copy()
+        culled = self._box_geoms[~kept]
+        pair_map[:, culled] = False
+        pair_map[culled, :] = False
+        self.geometry_data.setActiveCollisionPairs(self.geometry_model, pair_map, True)
         self.broadphase.update(False)
 
     def _uncull(self) -> None:
@@ -644,9 +664,10 @@ class CollisionChecker:
         """Whether q breaks the rule: a collision outside the active features (``features``:
         limb → holds, see :data:`ActiveFeatures`; none: no geometry may touch)."""
         features = self._prepare(q, features)
-        return (pin.computeCollisions(self.robot.model, self._data, self.broadphase,
-                                      self._first_hit, q)
-                and self._confirmed(features))
+        pin.updateGeometryPlacements(self.robot.model, self._data, self.geometry_model,
+                                     self.geometry_data, q)
+        self.broadphase.update(False)
+        return self.broadphase.collide(self._first_hit) and self._confirmed(features)
 
     def in_collision_at_kinematics(self, q: np.ndarray,
                                    features: ActiveFeatures | None = None) -> bool:
@@ -657,8 +678,11 @@ class CollisionChecker:
         pin.updateGeometryPlacements(self.robot.model, self._data, self.geometry_model,
                                      self.geometry_data)
         self.broadphase.update(False)
-        return pin.computeCollisions(self.broadphase, self._first_hit) and self._confirmed(
-            features)
+        # The manager's own collide, not pin.computeCollisions(manager, callback): the same
+        # pass (coal resets the callback; its pair index is read from the callback, not from
+        # GeometryData), without Boost.Python trying that function's dozen overloads first
+        # (~2.5 µs a call on the climber).
+        return self.broadphase.collide(self._first_hit) and self._confirmed(features)
 
     def _prepare(self, q: np.ndarray, features: ActiveFeatures | None) -> ActiveFeatures:
         """Before a query at q: the features' limbs activated (compared by their keys, no set
@@ -701,7 +725,7 @@ class CollisionChecker:
                     self.hull_false_hits += 1
                 gd.deactivateCollisionPair(k)
                 set_aside.append(k)
-                if not pin.computeCollisions(self.broadphase, self._first_hit):
+                if not self.broadphase.collide(self._first_hit):
                     return False
         finally:
             for k in set_aside:

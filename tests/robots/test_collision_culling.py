@@ -72,6 +72,7 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
             verdict = culled.in_collision_at_kinematics(q, features)
         assert verdict == expected, i
         assert culled.broadphase.check()  # its object lists match the enabled boxes
+        _assert_pairs_follow_the_kept_boxes(culled)
         if i % 10 == 9:  # every box back, and placed at q without the broad phase
             assert bool(culled.colliding_pairs(q, features)) == expected
         rejected += verdict
@@ -79,3 +80,13 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
     assert 50 < rejected < 950  # both verdicts occur
     if len(sc.terrain.boxes) > 10:
         assert set_aside > 250  # boxes were culled: the test tests it
+
+
+def _assert_pairs_follow_the_kept_boxes(checker: CollisionChecker) -> None:
+    """A set-aside box's pairs are inactive (the broad phase's margin pass skips them), every
+    other pair is active: none left inactive by a reported pair set aside in a query."""
+    box_of = {t: b for b, t in enumerate(checker.terrain_geoms)}
+    active = checker.geometry_data.activeCollisionPairs
+    for k, pair in enumerate(checker.geometry_model.collisionPairs):
+        boxes = [box_of[g] for g in (pair.first, pair.second) if g in box_of]
+        assert active[k] == all(bool(checker._box_kept[b]) for b in boxes), k
