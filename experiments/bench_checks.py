@@ -1,7 +1,7 @@
 """Benchmark of the planner's collision checks: convex hulls against exact meshes, side by side.
 
 ``python -m experiments.bench_checks [--out DIR] [--quick] [--seed S] [--samples N]
-[--plans SCENARIO=DIR ...]`` replays, per shipped scenario, configurations of its start stance
+[--plans SCENARIO=DIR ...] [--replay N]`` replays, per shipped scenario, configurations of its start stance
 (the start configuration and ``N`` perturbations of it projected back onto the stance
 manifold) and, with
 ``--plans``, every configuration of the plan files there (each with its own stance), through
@@ -17,6 +17,14 @@ check of each, the checkers' ratio, and how their verdicts compare: ``unsafe`` c
 configurations the hulls accept and the meshes reject (must be 0: hulls contain meshes),
 ``hull_only`` the configurations only the hulls reject (the price of the simplification; 0
 since a hull hit is confirmed on the exact geometries).
+
+``--replay N`` runs only the planner's validity check over the plans (a warm-up pass, then
+N passes) for an instruction count that the machine's load does not change::
+
+    valgrind --tool=callgrind python -m experiments.bench_checks --replay 3 --plans S=DIR
+    valgrind --tool=callgrind python -m experiments.bench_checks --replay 0 --plans S=DIR
+
+(the difference of the two totals over 3 × the configurations: instructions per check).
 """
 
 from __future__ import annotations
@@ -146,6 +154,38 @@ def bench_configurations(label: str, sc, items) -> dict[str, Any]:
             "exact_rejects": exact_rejects, "hull_only": hull_only, "unsafe": unsafe}
 
 
+def _replay(plans: list[str], passes: int) -> int:
+    """``--replay N``: the planner's whole validity check over the plans' configurations, a
+    warm-up pass and N more (callgrind counts instructions, whatever the machine's load)."""
+    from planner import StancePlanner
+
+    if passes < 0 or not plans:
+        print("error: --replay needs N ≥ 0 and at least one --plans SCENARIO=DIR",
+              file=sys.stderr)
+        return 2
+    for spec in plans:
+        name, _, folder = spec.partition("=")
+        if not folder or not Path(folder).is_dir():
+            print(f"error: --plans {spec!r}: expected SCENARIO=DIR with DIR a folder",
+                  file=sys.stderr)
+            return 2
+        sc = load_scenario(name)
+        items = _plan_configurations(Path(folder), sc.terrain)
+        planner = StancePlanner(sc)
+        checks = []
+        for q, features, contacts in items:
+            v = copy.copy(planner.validity(contacts))
+            v.features = features
+            checks.append((q, v))
+        valid = sum(v.valid_q(q) for q, v in checks)
+        for _ in range(passes):
+            for q, v in checks:
+                v.valid_q(q)
+        print(f"{name}: {len(checks)} configurations ({valid} valid), {passes} passes after "
+              "the warm-up", flush=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; writes checks.csv, checks.json and checks.md."""
     parser = argparse.ArgumentParser(prog="python -m experiments.bench_checks")
@@ -157,7 +197,14 @@ def main(argv: list[str] | None = None) -> int:
                              "(default 300; 30 with --quick)")
     parser.add_argument("--plans", action="append", default=[], metavar="SCENARIO=DIR",
                         help="replay the plan files in DIR, made for SCENARIO (repeatable)")
+    parser.add_argument("--replay", type=int, default=None, metavar="N",
+                        help="only the planner's validity check: one warm-up pass, then N "
+                             "passes over the plans' configurations, nothing timed or written "
+                             "(for an instruction count: run under callgrind with N and with "
+                             "0, and divide the difference by N × checks)")
     args = parser.parse_args(argv)
+    if args.replay is not None:
+        return _replay(args.plans, args.replay)
     samples = args.samples if args.samples is not None else (30 if args.quick else 300)
     if samples < 0:
         print("error: --samples must be ≥ 0", file=sys.stderr)

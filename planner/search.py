@@ -274,10 +274,12 @@ class StancePlanner(TransitionSampling):
 
         A free limb placed from the air (``lift_off`` ``None``) has no such fallback: when its
         touch-down cannot be approached from above the hold, or OMPL found no way to that
-        approach, the placement fails. The fallback never placed one: 0 of 31 tries on
-        talos-stairs and talos-walk (seeds 1-5, docs/NOTES.md, session 12), each costing the
-        first planner's whole 0.2 s (0.25 s with its set-up), and a hand that cannot come
-        down onto a rail from above has no straight touch-down to make contact with.
+        approach, the placement fails. The fallback never placed one: 0 of 18 tries on
+        talos-stairs and talos-walk (session 12) and 0 of 8 in session 11 (docs/NOTES.md),
+        each costing the first planner's whole 0.2 s (0.25 s with its set-up), and a hand
+        that cannot come down onto a rail from above has no straight touch-down to make
+        contact with. Side by side on talos-stairs seeds 1-10: 8 → 10 found within 60 s,
+        243.5 → 114.6 s summed.
 
         Why quick: that fallback runs when a lifted waypoint cannot be found or a segment
         through them failed, and it failed about 60 % of the time, each failure costing the

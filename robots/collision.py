@@ -478,9 +478,9 @@ class CollisionChecker:
         The pairs of a box set aside are deactivated too (one C++ pass,
         ``setActiveCollisionPairs``): every broad-phase update walks all pairs to find each
         object's security margin, and an inactive pair is passed over at its first test,
-        before the two geometry objects are read (on the climber, 666 of 1 162 pairs are
-        culled's: 0.20 → 0.16 M instructions per check, with the call below, callgrind,
-        docs/NOTES.md session 12)."""
+        before the two geometry objects are read (on climber-wall, 666 of 1 162 pairs are culled
+        boxes'; with the manager's own ``collide``, :meth:`in_collision_at_kinematics`, 266 k →
+        230 k instructions per check, callgrind, docs/NOTES.md session 12)."""
         changed = np.flatnonzero(kept != self._box_kept)
         self._box_kept = kept
         if not len(changed):

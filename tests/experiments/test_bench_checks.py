@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 from experiments import bench_checks
 
@@ -22,3 +23,23 @@ def test_bad_plans_argument_is_one_error_line(tmp_path, capsys):
     assert bench_checks.main(["--quick", "--samples", "0", "--out", str(tmp_path),
                               "--plans", "talos-walk"]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("error: ")
+
+
+def test_replay_mode_runs_the_validity_check_over_a_plan(tmp_path, capsys):
+    from planner import PlannerSettings, plan_scenario
+    from robots import load_scenario
+
+    result = plan_scenario(load_scenario("talos-wall-lean"),
+                           PlannerSettings(seed=1, time_limit=60))
+    assert result.found
+    plans = tmp_path / "plans"
+    plans.mkdir()
+    result.plan.save(plans / "plan.json")
+    assert bench_checks.main(["--replay", "1", "--plans", f"talos-wall-lean={plans}"]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    match = re.match(r"talos-wall-lean: (\d+) configurations \((\d+) valid\)", line)
+    assert match, line
+    assert int(match[1]) >= len(result.plan.configurations()) > 0
+    assert match[1] == match[2]  # a verified plan's configurations all pass the check
+    assert bench_checks.main(["--replay", "1"]) == 2  # no plans: one error line
+    assert capsys.readouterr().err.strip().startswith("error: ")

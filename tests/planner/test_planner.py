@@ -581,8 +581,8 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
 
 def test_a_placement_from_the_air_without_an_approach_from_above_runs_no_fallback(monkeypatch):
     """A free limb placed on a hold (``lift_off`` None) whose touch-down has no lifted
-    waypoint fails after the direct path: the quick OMPL fallback never placed one (0 of 27
-    tries on TALOS's hands, docs/NOTES.md, session 12). A limb that lifts off a hold keeps
+    waypoint fails after the direct path: the quick OMPL fallback never placed one (0 of 26
+    tries on TALOS's hands, docs/NOTES.md, sessions 11 and 12). A limb that lifts off a hold keeps
     it (the test above)."""
     import planner.search as search
 
