@@ -1,9 +1,9 @@
 """Benchmark of the planner's collision checks: convex hulls against exact meshes, side by side.
 
 ``python -m experiments.bench_checks [--out DIR] [--quick] [--seed S] [--samples N]
-[--plans SCENARIO=DIR ...] [--replay N]`` replays, per shipped scenario, configurations of its start stance
-(the start configuration and ``N`` perturbations of it projected back onto the stance
-manifold) and, with
+[--plans SCENARIO=DIR ...] [--replay N]`` replays, per shipped scenario, configurations of
+its start stance (the start configuration and ``N`` perturbations of it projected back onto
+the stance manifold) and, with
 ``--plans``, every configuration of the plan files there (each with its own stance), through
 two :class:`robots.CollisionChecker` s — the planner's (``simplified``: convex hulls,
 :mod:`robots.simplified_geometry`) and one on the exact meshes — alternating per configuration
