@@ -479,8 +479,8 @@ class CollisionChecker:
         ``setActiveCollisionPairs``): every broad-phase update walks all pairs to find each
         object's security margin, and an inactive pair is passed over at its first test,
         before the two geometry objects are read (on climber-wall, 666 of 1 162 pairs are culled
-        boxes'; with the manager's own ``collide``, :meth:`in_collision_at_kinematics`, 266 k →
-        230 k instructions per check, callgrind, docs/NOTES.md session 12)."""
+        boxes'; with the manager's own ``collide``, :meth:`in_collision_at_kinematics`, 264 k →
+        227 k instructions per check, callgrind, docs/NOTES.md session 12)."""
         changed = np.flatnonzero(kept != self._box_kept)
         self._box_kept = kept
         if not len(changed):
