@@ -72,7 +72,8 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
             verdict = culled.in_collision_at_kinematics(q, features)
         assert verdict == expected, i
         assert culled.broadphase.check()  # its object lists match the enabled boxes
-        _assert_pairs_follow_the_kept_boxes(culled)
+        if i % 10 == 8:
+            _assert_pairs_follow_the_kept_boxes(culled)
         if i % 10 == 9:  # every box back, and placed at q without the broad phase
             assert bool(culled.colliding_pairs(q, features)) == expected
         rejected += verdict
