@@ -105,20 +105,46 @@ def _plan_configurations(folder: Path, terrain) -> list[tuple[np.ndarray, dict, 
     return items
 
 
+def _validity_checks(sc, items) -> list:
+    """The planner's whole validity check for each of ``items`` [(q, active features,
+    stance)]: a default :class:`planner.StancePlanner`'s (test-sample, the default margin),
+    with the item's features (a swinging limb's too, as the planner checked them)."""
+    from planner import StancePlanner
+
+    planner = StancePlanner(sc)
+    out = []
+    for _, features, contacts in items:
+        v = copy.copy(planner.validity(contacts))
+        v.features = features
+        out.append(v)
+    return out
+
+
+class _BadPlans(ValueError):
+    """A ``--plans`` argument that names no folder of readable plans (its message is the
+    ``error:`` line)."""
+
+
+def _plans(spec: str):
+    """(scenario name, scenario, configurations) of a ``--plans SCENARIO=DIR`` argument."""
+    name, _, folder = spec.partition("=")
+    if not folder or not Path(folder).is_dir():
+        raise _BadPlans(f"--plans {spec!r}: expected SCENARIO=DIR with DIR a folder")
+    sc = load_scenario(name)
+    try:
+        items = _plan_configurations(Path(folder), sc.terrain)
+    except (ValueError, PlannerError) as exn:
+        raise _BadPlans(f"--plans {spec}: {exn}") from None
+    return name, sc, items
+
+
 def bench_configurations(label: str, sc, items) -> dict[str, Any]:
     """One row: both checkers and the planner's whole validity check over ``items``
     [(q, active features, stance)], alternating per configuration."""
-    from planner import StancePlanner
-
     robot = sc.robot()
     hulls = CollisionChecker(robot, sc.terrain)
     exact = CollisionChecker(robot, sc.terrain, simplified=False)
-    planner = StancePlanner(sc)  # default settings: test-sample, the default margin
-    validity = []
-    for _, f, contacts in items:
-        v = copy.copy(planner.validity(contacts))
-        v.features = f  # the swinging limb's features too, as the planner checked them
-        validity.append(v)
+    validity = _validity_checks(sc, items)
     for (q, f, _), v in zip(items, validity, strict=True):  # warm-up (allocations, caches)
         hulls.in_collision(q, f)
         exact.in_collision(q, f)
@@ -157,26 +183,18 @@ def bench_configurations(label: str, sc, items) -> dict[str, Any]:
 def _replay(plans: list[str], passes: int) -> int:
     """``--replay N``: the planner's whole validity check over the plans' configurations, a
     warm-up pass and N more (callgrind counts instructions, whatever the machine's load)."""
-    from planner import StancePlanner
-
     if passes < 0 or not plans:
         print("error: --replay needs N ≥ 0 and at least one --plans SCENARIO=DIR",
               file=sys.stderr)
         return 2
     for spec in plans:
-        name, _, folder = spec.partition("=")
-        if not folder or not Path(folder).is_dir():
-            print(f"error: --plans {spec!r}: expected SCENARIO=DIR with DIR a folder",
-                  file=sys.stderr)
+        try:
+            name, sc, items = _plans(spec)
+        except _BadPlans as exn:
+            print(f"error: {exn}", file=sys.stderr)
             return 2
-        sc = load_scenario(name)
-        items = _plan_configurations(Path(folder), sc.terrain)
-        planner = StancePlanner(sc)
-        checks = []
-        for q, features, contacts in items:
-            v = copy.copy(planner.validity(contacts))
-            v.features = features
-            checks.append((q, v))
+        checks = [(q, v) for (q, _, _), v in zip(items, _validity_checks(sc, items),
+                                                  strict=True)]
         valid = sum(v.valid_q(q) for q, v in checks)
         for _ in range(passes):
             for q, v in checks:
@@ -218,18 +236,13 @@ def main(argv: list[str] | None = None) -> int:
         sc, items = _start_stance_configurations(name, samples, args.seed)
         rows.append(bench_configurations(f"{name} (start stance)", sc, items))
     for spec in args.plans:
-        name, _, folder = spec.partition("=")
-        if not folder or not Path(folder).is_dir():
-            print(f"error: --plans {spec!r}: expected SCENARIO=DIR with DIR a folder",
-                  file=sys.stderr)
-            return 2
-        sc = load_scenario(name)
         try:
-            items = _plan_configurations(Path(folder), sc.terrain)
-        except (ValueError, PlannerError) as exn:
-            print(f"error: --plans {spec}: {exn}", file=sys.stderr)
+            name, sc, items = _plans(spec)
+        except _BadPlans as exn:
+            print(f"error: {exn}", file=sys.stderr)
             return 2
-        print(f"{folder}: {len(items)} configurations of {name}", file=sys.stderr, flush=True)
+        print(f"{spec.partition('=')[2]}: {len(items)} configurations of {name}",
+              file=sys.stderr, flush=True)
         rows.append(bench_configurations(f"{name} (plans)", sc, items))
     write_csv(out / "checks.csv", rows)
     (out / "checks.json").write_text(json.dumps(rows, indent=1))

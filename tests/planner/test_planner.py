@@ -534,12 +534,12 @@ def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wa
     assert res.path is None and built == ["RRTConnect", "KPIECE1"]
 
 
-def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkeypatch):
-    """When no lifted waypoint can be found, the end-to-end OMPL fallback runs only the
-    portfolio's first planner for its share of the budget (it failed ~60 % of the time at the
-    whole 0.8 s); a single planner setting keeps its whole budget."""
+def _swing_with_no_waypoint(monkeypatch):
+    """An ANYmal leg's swing where no lifted waypoint exists and every state but the two ends
+    is invalid (so the direct path fails and OMPL runs its whole budget), with every
+    :func:`plan_one_step` call recorded as (use_ompl, planner, time limit) before the real
+    planner runs. Returns (planner, rest, limb, hold, x0, goal, deadline, calls)."""
     import planner.search as search
-    from planner.one_step import FIRST_PLANNER_SHARE
 
     sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
     calls = []
@@ -566,8 +566,17 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
     monkeypatch.setattr(search, "plan_one_step", recording)
     monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
     monkeypatch.setattr(planner, "validity", lambda contacts: OnlyTheEnds())
-    hold = sc.start_stance[limb]
     deadline = time.perf_counter() + 60.0
+    return planner, rest, limb, sc.start_stance[limb], x0, goal, deadline, calls
+
+
+def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkeypatch):
+    """When no lifted waypoint can be found, the end-to-end OMPL fallback runs only the
+    portfolio's first planner for its share of the budget (it failed ~60 % of the time at the
+    whole 0.8 s); a single planner setting keeps its whole budget."""
+    from planner.one_step import FIRST_PLANNER_SHARE
+
+    planner, rest, limb, hold, x0, goal, deadline, calls = _swing_with_no_waypoint(monkeypatch)
     assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
     step = planner.settings.step_time_limit
     assert calls[0][0] is False  # the direct path first
@@ -582,43 +591,17 @@ def test_a_swing_without_lifted_waypoints_falls_back_to_the_quick_planner(monkey
 def test_a_placement_from_the_air_without_an_approach_from_above_runs_no_fallback(monkeypatch):
     """A free limb placed on a hold (``lift_off`` None) whose touch-down has no lifted
     waypoint fails after the direct path: the quick OMPL fallback never placed one (0 of 26
-    tries on TALOS's hands, docs/NOTES.md, sessions 11 and 12). A limb that lifts off a hold keeps
-    it (the test above)."""
-    import planner.search as search
-
-    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-slope", 0, "lf")
-    calls = []
-    real = search.plan_one_step
-
-    def recording(kin, validity, a, b, *, use_ompl=True, **kwargs):
-        calls.append(use_ompl)
-        return real(kin, validity, a, b, use_ompl=use_ompl, **kwargs)
-
-    kin = planner.kinematics(rest)
-    goal = project_to_manifold(kin, x0, com_target=kin.com(x0)[:2] + np.array([0.03, 0.0]),
-                               max_iterations=200).x
-    validity = planner.validity(rest)
-    ends = [x0, goal]
-
-    class OnlyTheEnds:  # every state but the two ends invalid: the direct path fails
-        stats, profile = validity.stats, validity.profile
-
-        def __call__(self, x):
-            return any(np.allclose(x, e, atol=1e-9) for e in ends)
-
-    monkeypatch.setattr(search, "plan_one_step", recording)
-    monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
-    monkeypatch.setattr(planner, "validity", lambda contacts: OnlyTheEnds())
-    hold = sc.start_stance[limb]
-    deadline = time.perf_counter() + 60.0
+    tries on TALOS's hands, docs/NOTES.md, sessions 11 and 12). A limb that lifts off a hold
+    keeps it (the test above)."""
+    planner, rest, limb, hold, x0, goal, deadline, calls = _swing_with_no_waypoint(monkeypatch)
     one_step_calls = planner.stats.one_step_calls
     assert planner._swing(rest, limb, None, hold, x0, goal, deadline) is None
-    assert calls == [False]  # the direct path only
+    assert [c[0] for c in calls] == [False]  # the direct path only
     assert planner.stats.placements_unapproached == 1
     assert planner.stats.one_step_calls == one_step_calls
     calls.clear()
     assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
-    assert calls == [False, True]  # a move: the direct path, then the quick fallback
+    assert [c[0] for c in calls] == [False, True]  # a move: the direct path, then the fallback
     assert planner.stats.placements_unapproached == 1
 
 
