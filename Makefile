@@ -22,8 +22,9 @@ demo: $(STAMP)
 		--json results/demo/region.json --plot results/demo/region.png
 	@echo "open $(CURDIR)/results/demo/plan.html in a browser to watch the plan"
 
+# The tests run in parallel, one process per core (at most four: pytest-xdist).
 test: $(STAMP) chromium
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --maxprocesses 4
 
 # The browser tests render Meshcat pages in Debian's chromium (installed when missing, as root).
 chromium:
