@@ -31,7 +31,10 @@ Terrain boxes out of the robot's reach are set aside (:meth:`CollisionChecker._c
 on the distance from the root to any geometry, :func:`_reach`, and a centre moved only when the
 root has gone CULL_SLACK from it): they could never be reported, and each costs the broad phase
 its bounding box, its sort and its pairs' margins on every query (the climber's 62–86 boxes,
-of which about 30 stay).
+of which about 30 stay). A box whose world bounding box reaches far beyond it (a long tilted
+box: the 80° wall, a slope's slab) is tiled by pieces that hug it (:func:`box_pieces`), so that
+far pieces are culled and near ones are not reported for links that only overlap the whole
+box's bounding box; the feature rule judges the whole box, so verdicts do not change.
 """
 
 from __future__ import annotations
@@ -77,6 +80,10 @@ CULL_CUSHION: float = 0.01
 """Distance (m) added to the bound of a culled box, beyond the largest security margin, so that
 a box set aside is farther than any margin from every robot point by more than GJK's accuracy."""
 
+MAX_BOX_PIECES: int = 64
+"""At most this many pieces per terrain box (:func:`box_pieces`): each adds a broad-phase
+object and a pair per robot geometry."""
+
 BROAD_PHASE = pin.BroadPhaseManager_SSaPCollisionManager
 """Coal's broad phase for the checker's pairs: static sweep and prune. On start-stance samples
 it took 12.6 µs per climber query against the dynamic AABB tree's 21.7 µs (TALOS 40 against
@@ -95,6 +102,58 @@ def simplified_geometry(robot: Robot) -> SimplifiedGeometry:
         cached = convex_hull_model(robot.model, robot.collision_model, robot.q_ref)
         robot._simplified_geometry = cached  # type: ignore[attr-defined]
     return cached
+
+
+def box_looseness(rotation: np.ndarray, half: np.ndarray) -> float:
+    """How far (m) the world-axis bounding box of a box (rotation, half sizes) reaches beyond
+    it: the distance from the box to the bounding box's farthest corner (0 when the box is
+    axis-aligned)."""
+    reach = np.abs(rotation) @ half  # the bounding box's half sizes
+    corners = np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1]], dtype=float) * reach
+    excess = np.maximum(np.abs(corners @ rotation) - half, 0.0)
+    return float(np.max(np.linalg.norm(excess, axis=1)))
+
+
+def box_pieces(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray, looseness: float,
+               max_pieces: int = MAX_BOX_PIECES) -> list[tuple[np.ndarray, np.ndarray]]:
+    """A grid of equal boxes that tiles the box (centre, rotation, half sizes): their union is
+    the box, each with the box's rotation, and each one's world bounding box reaching at most
+    ``looseness`` (m) beyond it (:func:`box_looseness`), with at most ``max_pieces``.
+
+    The broad phase compares world bounding boxes: a long tilted box (the climber's 80° wall,
+    a slope's slab) has one that every link near the terrain overlaps, and each overlap costs
+    a GJK test. Cut into pieces, the wall's pieces far from the robot are culled and the near
+    ones' bounding boxes hug the face. Axis-aligned boxes stay whole. Counts grow one axis at a
+    time, the one whose cut shrinks the looseness most. Returns (centre, half sizes) pairs."""
+    counts = [1, 1, 1]
+    while box_looseness(rotation, half / counts) > looseness:
+        best = None
+        for axis in range(3):
+            trial = list(counts)
+            trial[axis] += 1
+            if math.prod(trial) > max_pieces:
+                continue
+            loose = box_looseness(rotation, half / trial)
+            if best is None or loose < best[0]:
+                best = (loose, trial)
+        if best is None or best[0] >= box_looseness(rotation, half / counts):
+            break
+        counts = best[1]
+    piece = half / counts
+    offsets = [(2 * np.arange(n) - (n - 1)) * p for n, p in zip(counts, piece, strict=True)]
+    return [(centre + rotation @ np.array([x, y, z]), piece.copy())
+            for x in offsets[0] for y in offsets[1] for z in offsets[2]]
+
+
+def piece_looseness(gm: pin.GeometryModel) -> float:
+    """The looseness (m) allowed to a terrain piece (:func:`box_pieces`): the median bounding
+    radius of the robot's geometries in ``gm``, whose own world bounding boxes are about that
+    much looser than they are; tighter pieces would cost objects and pairs for little."""
+    radii = []
+    for obj in gm.geometryObjects:
+        obj.geometry.computeLocalAABB()
+        radii.append(float(obj.geometry.aabb_radius))
+    return float(np.median(radii)) if radii else 0.0
 
 
 def _subtree(robot: Robot, joint: int) -> set[int]:
@@ -313,9 +372,14 @@ class CollisionChecker:
     Args:
         robot: the robot.
         terrain: obstacles (boxes) and holds.
+        simplified: the broad phase on the hulls (:mod:`robots.simplified_geometry`), not the
+            meshes.
+        split_boxes: loose terrain boxes tiled by pieces (:func:`box_pieces`); the verdicts
+            are the same either way.
     """
 
-    def __init__(self, robot: Robot, terrain: Terrain, *, simplified: bool = True):
+    def __init__(self, robot: Robot, terrain: Terrain, *, simplified: bool = True,
+                 split_boxes: bool = True):
         self.robot = robot
         self.terrain = terrain
         exact = robot.collision_model
@@ -323,12 +387,21 @@ class CollisionChecker:
         self.simplified = simplified
         self.self_pairs = len(gm.collisionPairs)
         robot_geoms = list(range(exact.ngeoms))
+        # Each terrain box as the pieces that tile it (box_pieces; most boxes are one piece),
+        # all named after the box; the feature rule judges the whole box (_piece_box).
         self.terrain_geoms: list[int] = []
-        for box in terrain.boxes:
-            placement = pin.SE3(box.rotation_matrix(), np.array(box.center))
-            obj = pin.GeometryObject(f"terrain_{box.name}", 0, 0, placement,
-                                     coal.Box(*box.size))
-            self.terrain_geoms.append(gm.addGeometryObject(obj))
+        self._piece_box: list[int] = []
+        pieces = []
+        looseness = piece_looseness(gm) if split_boxes else math.inf
+        for b, box in enumerate(terrain.boxes):
+            R = box.rotation_matrix()
+            for centre, half in box_pieces(np.array(box.center, dtype=float), R,
+                                           np.array(box.size, dtype=float) / 2, looseness):
+                obj = pin.GeometryObject(f"terrain_{box.name}", 0, 0, pin.SE3(R, centre),
+                                         coal.Box(*(2 * half)))
+                self.terrain_geoms.append(gm.addGeometryObject(obj))
+                self._piece_box.append(b)
+                pieces.append((centre, R, half))
         for t in self.terrain_geoms:
             for g in robot_geoms:
                 gm.addCollisionPair(pin.CollisionPair(g, t))
@@ -347,6 +420,9 @@ class CollisionChecker:
         self._box_half = np.array([b.size for b in terrain.boxes]).reshape(-1, 3) / 2
         self._box_half_list = self._box_half.tolist()
         self._box_names = [b.name for b in terrain.boxes]
+        self._piece_centre = np.array([c for c, _, _ in pieces]).reshape(-1, 3)
+        self._piece_rotation = np.array([R for _, R, _ in pieces]).reshape(-1, 3, 3)
+        self._piece_half = np.array([h for _, _, h in pieces]).reshape(-1, 3)
         # Geometries of each limb's end body, with their surface samples.
         self.limb_bodies: dict[str, list[int]] = {}
         self._samples: dict[int, np.ndarray] = {}
@@ -412,7 +488,7 @@ class CollisionChecker:
         for limb, geoms in self.limb_bodies.items():
             ks = self._limb_pairs[limb] = []
             for g in geoms:
-                for b, t in enumerate(self.terrain_geoms):
+                for t, b in zip(self.terrain_geoms, self._piece_box, strict=True):
                     k = self._pair_index[(g, t)]
                     if self._feature_of_pair[k] is not None:  # a body shared by two limbs
                         continue
@@ -431,7 +507,6 @@ class CollisionChecker:
                       *(r.break_distance for r in requests)])
         self._cull_radius = (None if reach is None
                              else reach + CULL_SLACK + max(margin, 0.0) + CULL_CUSHION)
-        self._box_rotation_array = np.array(self._box_rotation).reshape(-1, 3, 3)
         self._box_kept = np.ones(len(self.terrain_geoms), dtype=bool)
         self._cull_centre: list[float] | None = None
         # Which pairs are active, as GeometryData.setActiveCollisionPairs reads it (upper
@@ -458,9 +533,9 @@ class CollisionChecker:
         centre = self._cull_centre
         if centre is not None and math.dist(root, centre) <= CULL_SLACK:
             return
-        local = np.einsum("kji,kj->ki", self._box_rotation_array,
-                          np.array(root) - self._box_centre)
-        excess = np.maximum(np.abs(local) - self._box_half, 0.0)
+        local = np.einsum("kji,kj->ki", self._piece_rotation,
+                          np.array(root) - self._piece_centre)
+        excess = np.maximum(np.abs(local) - self._piece_half, 0.0)
         kept = np.sum(excess ** 2, axis=1) <= radius ** 2
         self._set_kept(kept)
         self._cull_centre = root
@@ -733,7 +808,8 @@ class CollisionChecker:
 
     def colliding_pairs(self, q: np.ndarray, features: ActiveFeatures | None = None
                         ) -> list[tuple[str, str]]:
-        """Names of the geometry pairs breaking the rule at q (for messages and tests)."""
+        """Names of the geometry pairs breaking the rule at q (for messages and tests), each
+        once (a box cut in pieces is named once)."""
         features = features or {}
         self._activate(frozenset(features))
         self._uncull()  # this pass reads every pair's result: none may be stale
@@ -752,7 +828,7 @@ class CollisionChecker:
                 p = gm.collisionPairs[k]
                 out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
                                  for g in (p.first, p.second)))
-        return out
+        return list(dict.fromkeys(out))
 
 
 def stance_features(terrain: Terrain, contacts: Mapping[str, int]) -> dict[str, list[Hold]]:
