@@ -124,21 +124,22 @@ def box_pieces(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray, loose
     a slope's slab) has one that every link near the terrain overlaps, and each overlap costs
     a GJK test. Cut into pieces, the wall's pieces far from the robot are culled and the near
     ones' bounding boxes hug the face. Axis-aligned boxes stay whole. Counts grow one axis at a
-    time, the one whose cut shrinks the looseness most. Returns (centre, half sizes) pairs."""
+    time, the one whose cut leaves the least looseness (the longest pieces' axis among equals).
+    Returns (centre, half sizes) pairs."""
     counts = [1, 1, 1]
     while box_looseness(rotation, half / counts) > looseness:
-        best = None
+        # Every round cuts once more (ties, and cuts that do not help yet, as a cube turned
+        # about a diagonal has: the longest pieces first), until the looseness or the count.
+        options = []
         for axis in range(3):
             trial = list(counts)
             trial[axis] += 1
-            if math.prod(trial) > max_pieces:
-                continue
-            loose = box_looseness(rotation, half / trial)
-            if best is None or loose < best[0]:
-                best = (loose, trial)
-        if best is None or best[0] >= box_looseness(rotation, half / counts):
+            if math.prod(trial) <= max_pieces:
+                options.append((box_looseness(rotation, half / trial),
+                                -float(half[axis]) / counts[axis], trial))
+        if not options:
             break
-        counts = best[1]
+        counts = min(options)[2]
     piece = half / counts
     offsets = [(2 * np.arange(n) - (n - 1)) * p for n, p in zip(counts, piece, strict=True)]
     return [(centre + rotation @ np.array([x, y, z]), piece.copy())
@@ -146,14 +147,20 @@ def box_pieces(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray, loose
 
 
 def piece_looseness(gm: pin.GeometryModel) -> float:
-    """The looseness (m) allowed to a terrain piece (:func:`box_pieces`): the median bounding
-    radius of the robot's geometries in ``gm``, whose own world bounding boxes are about that
-    much looser than they are; tighter pieces would cost objects and pairs for little."""
+    """The looseness (m) allowed to a terrain piece (:func:`box_pieces`): the median diameter
+    of the robot's geometries in ``gm`` (twice their bounding radius).
+
+    Each piece costs the broad phase a pair per robot geometry (about 45 instructions a pair
+    per check in Pinocchio's margin pass), each link its loose bounding box overlaps a GJK
+    test. On climber-wall plan replays (callgrind, instructions per check) a half, one, two,
+    three and four median radii gave 249 k, 202 k, 199 k, 202 k and 212 k (whole boxes 232 k),
+    on hyq-slope's one and two radii 258 k and 267 k (whole 294 k): a flat optimum between one
+    radius and a few (docs/NOTES.md, session 13)."""
     radii = []
     for obj in gm.geometryObjects:
         obj.geometry.computeLocalAABB()
         radii.append(float(obj.geometry.aabb_radius))
-    return float(np.median(radii)) if radii else 0.0
+    return 2.0 * float(np.median(radii)) if radii else 0.0
 
 
 def _subtree(robot: Robot, joint: int) -> set[int]:
