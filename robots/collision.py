@@ -126,8 +126,8 @@ def box_pieces(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray, loose
     ones' bounding boxes hug the face. Axis-aligned boxes stay whole. Counts grow one axis at a
     time, the one whose cut leaves the least looseness (the longest pieces' axis among equals).
     Returns (centre, half sizes) pairs."""
-    counts = [1, 1, 1]
-    while box_looseness(rotation, half / counts) > looseness:
+    counts, loose = [1, 1, 1], box_looseness(rotation, half)
+    while loose > looseness:
         # Every round cuts once more (ties, and cuts that do not help yet, as a cube turned
         # about a diagonal has: the longest pieces first), until the looseness or the count.
         options = []
@@ -139,7 +139,7 @@ def box_pieces(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray, loose
                                 -float(half[axis]) / counts[axis], trial))
         if not options:
             break
-        counts = min(options)[2]
+        loose, _, counts = min(options)
     piece = half / counts
     offsets = [(2 * np.arange(n) - (n - 1)) * p for n, p in zip(counts, piece, strict=True)]
     return [(centre + rotation @ np.array([x, y, z]), piece.copy())
@@ -560,9 +560,10 @@ class CollisionChecker:
         The pairs of a box set aside are deactivated too (one C++ pass,
         ``setActiveCollisionPairs``): every broad-phase update walks all pairs to find each
         object's security margin, and an inactive pair is passed over at its first test,
-        before the two geometry objects are read (on climber-wall, 666 of 1 162 pairs are culled
-        boxes'; with the manager's own ``collide``, :meth:`in_collision_at_kinematics`, 264 k →
-        227 k instructions per check, callgrind, docs/NOTES.md session 12)."""
+        before the two geometry objects are read (on climber-wall before its wall was cut in
+        pieces, 666 of 1 162 pairs were culled boxes'; with the manager's own ``collide``,
+        :meth:`in_collision_at_kinematics`, 264 k → 227 k instructions per check, callgrind,
+        docs/NOTES.md session 12)."""
         changed = np.flatnonzero(kept != self._box_kept)
         self._box_kept = kept
         if not len(changed):
