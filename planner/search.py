@@ -143,6 +143,9 @@ class SearchStats:
     merges_tried: int = 0
     time_merging: float = 0.0
     """Seconds spent merging moves (part of ``time_total``)."""
+    holds_clashing: int = 0
+    """Candidate holds skipped because two soles' bodies would overlap there
+    (:meth:`robots.CollisionChecker.contact_bodies_clash`)."""
     guide_failures: int = 0
     """Guiding-cache queries Clarabel could not decide (those samples fall back to random
     ones; the stance is skipped when its region cannot be started)."""
@@ -391,8 +394,14 @@ class StancePlanner(TransitionSampling):
         the limb further ahead of the laggard (the stance's spread, :meth:`_spread`, grows)."""
         used = set(contacts.values())
         spread = None if widen else self._spread(contacts)
-        cands = [h for h in candidate_holds(self.robot, self.terrain, q, limb, used)
-                 if self.scenario.allowed(limb, h)]
+        cands = []
+        for h in candidate_holds(self.robot, self.terrain, q, limb, used):
+            if not self.scenario.allowed(limb, h):
+                continue
+            if self.checker.contact_bodies_clash({**contacts, limb: h}):
+                self.stats.holds_clashing += 1  # e.g. a sole on a foothold the other overlaps
+                continue
+            cands.append(h)
         here = self.robot.limb_positions(q)[limb]
         step = typical_step(self.robot, limb)
         scored = []

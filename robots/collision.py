@@ -48,7 +48,13 @@ import numpy as np
 import pinocchio as pin
 
 from .contact_model import ContactGeometry
-from .physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
+from .physical_rules import (
+    CONTACT_TOLERANCE,
+    FEATURE_RADIUS,
+    PENETRATION_TOLERANCE,
+    SOLE_TILT_TOLERANCE,
+    SURFACE_TOLERANCE,
+)
 from .robot import Robot
 from .simplified_geometry import (
     EXACT_SUFFIX,
@@ -477,6 +483,7 @@ class CollisionChecker:
         self._active: frozenset[str] | None = None
         self.checks = 0
         self._culling_tables()
+        self._clash_tables()
 
     # ------------------------------------------------------------------ pairs
     def _feature_tables(self) -> None:
@@ -599,6 +606,90 @@ class CollisionChecker:
                 requests[k].security_margin = self._feature_margin[k]
                 on[k] = True
         self._active = limbs
+
+    # ------------------------------------------------------------------ placed end bodies
+    def _clash_tables(self) -> None:
+        """Per surface-contact limb, the exact geometries carried rigidly by its end frame
+        (same parent joint), their placement in that frame, and how far (m) a point of each
+        can be from where the hold's pose puts it in any configuration that keeps the contact
+        (:func:`_placement_slack`); and the self pairs the checker tests."""
+        exact, model = self.robot.collision_model, self.robot.model
+        self._rigid_end: dict[str, list[tuple[int, pin.SE3, float]]] = {}
+        for limb, fid in self._frames.items():
+            if not self.robot.contact_geometry[limb].is_surface:
+                continue  # a point contact leaves its end body free to turn
+            frame = model.frames[fid]
+            bodies = []
+            for g in self.limb_bodies[limb]:
+                obj = exact.geometryObjects[g]
+                if obj.parentJoint != frame.parentJoint:
+                    continue
+                fMg = frame.placement.actInv(obj.placement)
+                reach = float(np.linalg.norm(fMg.translation)) + self._sample_radius[g]
+                bodies.append((g, fMg, _placement_slack(reach)))
+            self._rigid_end[limb] = bodies
+        active = self.geometry_data.activeCollisionPairs
+        self._self_pairs_tested = {
+            frozenset((p.first, p.second)) for k, p in
+            enumerate(self.geometry_model.collisionPairs[:self.self_pairs]) if active[k]}
+        self._clashes: dict[frozenset, bool] = {}
+        self._clash_request = coal.CollisionRequest(coal.CollisionRequestFlag.CONTACT, 1)
+
+    def _end_bodies_clash(self, a: tuple[str, int], b: tuple[str, int]) -> bool:
+        """Whether limb a on its hold and limb b on its hold put rigid end bodies into each
+        other deeper than both bodies' placement slack (cached per pair of placements)."""
+        key = frozenset((a, b))
+        hit = self._clashes.get(key)
+        if hit is not None:
+            return hit
+        placed = []
+        for limb, h in (a, b):
+            geometry = self.robot.contact_geometry[limb]
+            hold = self.terrain.hold(h)
+            oMf = pin.SE3(geometry.target_rotation(hold), geometry.target_position(hold))
+            placed.append([(g, oMf.act(fMg), slack) for g, fMg, slack in self._rigid_end[limb]])
+        exact = self.robot.collision_model.geometryObjects
+        hulls = self.geometry_model.geometryObjects
+        hit = False
+        for ga, Ma, sa in placed[0]:
+            for gb, Mb, sb in placed[1]:
+                if frozenset((ga, gb)) not in self._self_pairs_tested or \
+                        math.dist(Ma.translation, Mb.translation) > \
+                        self._sample_radius[ga] + self._sample_radius[gb]:
+                    continue  # not tested, or their bounding spheres apart
+                Ta = coal.Transform3s(Ma.rotation, Ma.translation)
+                Tb = coal.Transform3s(Mb.rotation, Mb.translation)
+                # The exact geometries (a mesh's surface) must intersect; the depth, which a
+                # mesh pair does not measure, is the hulls' (EPA), beyond both slacks.
+                if not coal.collide(exact[ga].geometry, Ta, exact[gb].geometry, Tb,
+                                    self._exact_request, coal.CollisionResult()):
+                    continue
+                result = coal.CollisionResult()
+                coal.collide(hulls[ga].geometry, Ta, hulls[gb].geometry, Tb,
+                             self._clash_request, result)
+                depths = [-c.penetration_depth for c in result.getContacts()]
+                if depths and max(depths) > sa + sb:
+                    hit = True
+                    break
+            if hit:
+                break
+        self._clashes[key] = hit
+        return hit
+
+    def contact_bodies_clash(self, contacts: Mapping[str, int]) -> bool:
+        """Whether the stance cannot be taken without a self collision: two surface contacts
+        whose soles, lying at the poses their holds impose (rule 1), put the bodies that carry
+        them into each other (two feet on overlapping footholds), whatever the rest of the
+        robot does. The test: the exact geometries intersect there (what the checker calls a
+        collision), and too deeply for any configuration within the contact tolerances to
+        separate them: the hulls' penetration depth (EPA; coal does not measure a mesh pair's)
+        beyond both bodies' placement slack (:func:`_placement_slack`). The hulls' depth stands
+        in for the meshes', so a sole body far from convex could be rejected where a slight
+        shift frees it: the search uses this to skip candidate holds, never to judge a plan.
+        Point contacts leave their end bodies free to turn and are never rejected here."""
+        placed = [(limb, h) for limb, h in contacts.items() if self._rigid_end.get(limb)]
+        return any(self._end_bodies_clash(a, b)
+                   for i, a in enumerate(placed) for b in placed[i + 1:])
 
     # ------------------------------------------------------------------ the feature rule
     def _near_feature(self, limb: str, hold: Hold, points: np.ndarray,
@@ -837,6 +928,13 @@ class CollisionChecker:
                 out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
                                  for g in (p.first, p.second)))
         return list(dict.fromkeys(out))
+
+
+def _placement_slack(reach: float) -> float:
+    """How far (m) a point ``reach`` (m) from a surface contact's end frame can be from where the
+    hold's pose puts it while the contact holds (rule 1): the frame within CONTACT_TOLERANCE of
+    its place and turned by at most SOLE_TILT_TOLERANCE (the planner's closure is tighter)."""
+    return CONTACT_TOLERANCE + reach * SOLE_TILT_TOLERANCE
 
 
 def stance_features(terrain: Terrain, contacts: Mapping[str, int]) -> dict[str, list[Hold]]:
