@@ -632,22 +632,36 @@ class CollisionChecker:
         self._self_pairs_tested = {
             frozenset((p.first, p.second)) for k, p in
             enumerate(self.geometry_model.collisionPairs[:self.self_pairs]) if active[k]}
-        self._clashes: dict[frozenset, bool] = {}
+        self._clashes: dict[tuple[tuple[str, int], tuple[str, int]], bool] = {}
+        self._placements: dict[tuple[str, int], tuple[list[float], float, list]] = {}
         self._clash_request = coal.CollisionRequest(coal.CollisionRequestFlag.CONTACT, 1)
+
+    def _placed_end(self, limb: str, h: int) -> tuple[list[float], float, list]:
+        """Where limb's rigid end bodies are with its sole on hold h: a bounding sphere of all
+        of them (centre, radius in m) and each body's placement and slack (cached)."""
+        key = (limb, h)
+        found = self._placements.get(key)
+        if found is None:
+            geometry, hold = self.robot.contact_geometry[limb], self.terrain.hold(h)
+            oMf = pin.SE3(geometry.target_rotation(hold), geometry.target_position(hold))
+            bodies = [(g, oMf.act(fMg), slack) for g, fMg, slack in self._rigid_end[limb]]
+            radius = max(float(np.linalg.norm(fMg.translation)) + self._sample_radius[g]
+                         for g, fMg, _ in self._rigid_end[limb])
+            found = self._placements[key] = (oMf.translation.tolist(), radius, bodies)
+        return found
 
     def _end_bodies_clash(self, a: tuple[str, int], b: tuple[str, int]) -> bool:
         """Whether limb a on its hold and limb b on its hold put rigid end bodies into each
         other deeper than both bodies' placement slack (cached per pair of placements)."""
-        key = frozenset((a, b))
+        key = (a, b) if a < b else (b, a)
         hit = self._clashes.get(key)
         if hit is not None:
             return hit
-        placed = []
-        for limb, h in (a, b):
-            geometry = self.robot.contact_geometry[limb]
-            hold = self.terrain.hold(h)
-            oMf = pin.SE3(geometry.target_rotation(hold), geometry.target_position(hold))
-            placed.append([(g, oMf.act(fMg), slack) for g, fMg, slack in self._rigid_end[limb]])
+        (ca, ra, placed_a), (cb, rb, placed_b) = self._placed_end(*a), self._placed_end(*b)
+        if math.dist(ca, cb) > ra + rb:  # the two limbs' bounding spheres apart
+            self._clashes[key] = False
+            return False
+        placed = [placed_a, placed_b]
         exact = self.robot.collision_model.geometryObjects
         hulls = self.geometry_model.geometryObjects
         hit = False
