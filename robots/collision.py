@@ -35,6 +35,10 @@ of which about 30 stay). A box whose world bounding box reaches far beyond it (a
 box: the 80° wall, a slope's slab) is tiled by pieces that hug it (:func:`box_pieces`), so that
 far pieces are culled and near ones are not reported for links that only overlap the whole
 box's bounding box; the feature rule judges the whole box, so verdicts do not change.
+
+Before any configuration exists, :meth:`CollisionChecker.contact_bodies_clash` tells whether a
+stance is out of the question: two soles whose holds fix their poses so that the bodies
+carrying them intersect (the planner skips such candidate holds).
 """
 
 from __future__ import annotations
