@@ -619,6 +619,7 @@ class CollisionChecker:
         (:func:`_placement_slack`); and the self pairs the checker tests."""
         exact, model = self.robot.collision_model, self.robot.model
         self._rigid_end: dict[str, list[tuple[int, pin.SE3, float]]] = {}
+        self._end_radius: dict[str, float] = {}  # a sphere about the end frame holding them all
         for limb, fid in self._frames.items():
             if not self.robot.contact_geometry[limb].is_surface:
                 continue  # a point contact leaves its end body free to turn
@@ -631,27 +632,26 @@ class CollisionChecker:
                 fMg = frame.placement.actInv(obj.placement)
                 reach = float(np.linalg.norm(fMg.translation)) + self._sample_radius[g]
                 bodies.append((g, fMg, _placement_slack(reach)))
+                self._end_radius[limb] = max(self._end_radius.get(limb, 0.0), reach)
             self._rigid_end[limb] = bodies
         active = self.geometry_data.activeCollisionPairs
         self._self_pairs_tested = {
             frozenset((p.first, p.second)) for k, p in
             enumerate(self.geometry_model.collisionPairs[:self.self_pairs]) if active[k]}
         self._clashes: dict[tuple[tuple[str, int], tuple[str, int]], bool] = {}
-        self._placements: dict[tuple[str, int], tuple[list[float], float, list]] = {}
+        self._placements: dict[tuple[str, int], tuple[list[float], list]] = {}
         self._clash_request = coal.CollisionRequest(coal.CollisionRequestFlag.CONTACT, 1)
 
-    def _placed_end(self, limb: str, h: int) -> tuple[list[float], float, list]:
-        """Where limb's rigid end bodies are with its sole on hold h: a bounding sphere of all
-        of them (centre, radius in m) and each body's placement and slack (cached)."""
+    def _placed_end(self, limb: str, h: int) -> tuple[list[float], list]:
+        """Where limb's rigid end bodies are with its sole on hold h: the end frame's position
+        (the centre of their bounding sphere) and each body's placement and slack (cached)."""
         key = (limb, h)
         found = self._placements.get(key)
         if found is None:
             geometry, hold = self.robot.contact_geometry[limb], self.terrain.hold(h)
             oMf = pin.SE3(geometry.target_rotation(hold), geometry.target_position(hold))
             bodies = [(g, oMf.act(fMg), slack) for g, fMg, slack in self._rigid_end[limb]]
-            radius = max(float(np.linalg.norm(fMg.translation)) + self._sample_radius[g]
-                         for g, fMg, _ in self._rigid_end[limb])
-            found = self._placements[key] = (oMf.translation.tolist(), radius, bodies)
+            found = self._placements[key] = (oMf.translation.tolist(), bodies)
         return found
 
     def _end_bodies_clash(self, a: tuple[str, int], b: tuple[str, int]) -> bool:
@@ -661,16 +661,15 @@ class CollisionChecker:
         hit = self._clashes.get(key)
         if hit is not None:
             return hit
-        (ca, ra, placed_a), (cb, rb, placed_b) = self._placed_end(*a), self._placed_end(*b)
-        if math.dist(ca, cb) > ra + rb:  # the two limbs' bounding spheres apart
-            self._clashes[key] = False
+        (ca, placed_a), (cb, placed_b) = self._placed_end(*a), self._placed_end(*b)
+        if math.dist(ca, cb) > self._end_radius[a[0]] + self._end_radius[b[0]]:
+            self._clashes[key] = False  # the two limbs' bounding spheres apart
             return False
-        placed = [placed_a, placed_b]
         exact = self.robot.collision_model.geometryObjects
         hulls = self.geometry_model.geometryObjects
         hit = False
-        for ga, Ma, sa in placed[0]:
-            for gb, Mb, sb in placed[1]:
+        for ga, Ma, sa in placed_a:
+            for gb, Mb, sb in placed_b:
                 if frozenset((ga, gb)) not in self._self_pairs_tested or \
                         math.dist(Ma.translation, Mb.translation) > \
                         self._sample_radius[ga] + self._sample_radius[gb]:
