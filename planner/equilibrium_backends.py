@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
+from functools import partial
 
 from equilibrium import (
     PolygonLookup,
@@ -84,13 +85,27 @@ class EquilibriumBackend:
     def contains(self, key: Hashable, stance: Stance, cm_xy, margin: float = 0.0) -> bool:
         """Whether the CM at ``cm_xy`` (m) is in equilibrium for the stance ``key``, at least
         ``margin`` (m) inside this backend's region."""
-        t = self.tester(key, stance)
+        query = self.query(key, stance, margin)
         start = time.perf_counter()
-        answer = bool(t.contains(cm_xy, margin=margin) if margin  # type: ignore[attr-defined]
-                      else t.contains(cm_xy))  # type: ignore[attr-defined]
+        answer = bool(query(cm_xy))
         self._stats.time += time.perf_counter() - start
         self._stats.queries += 1
         return answer
+
+    def query(self, key: Hashable, stance: Stance, margin: float = 0.0) -> Callable[..., bool]:
+        """The stance's test at this margin as one callable on ``cm_xy``, for a caller that
+        asks it many times (the validity check): it counts each query and its time in
+        :attr:`counters` itself, as :meth:`contains` does."""
+        t = self.tester(key, stance)
+        if margin:
+            return partial(t.contains, margin=margin)  # type: ignore[attr-defined]
+        return t.contains  # type: ignore[attr-defined]
+
+    @property
+    def counters(self) -> BackendStats:
+        """The live counters (queries, time) that :meth:`contains`, or a caller of
+        :meth:`query`, updates; :attr:`stats` adds the testers' SOCPs and hits."""
+        return self._stats
 
     @property
     def stats(self) -> BackendStats:

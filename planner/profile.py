@@ -42,19 +42,23 @@ class StageProfile:
         self._stack: list[str] = []
         self._started = self._last = perf_counter()
 
-    def enter(self, stage: str) -> None:
-        """Open ``stage`` (inside whatever stage is open)."""
+    def enter(self, stage: str) -> float:
+        """Open ``stage`` (inside whatever stage is open); returns the time it opened
+        (``perf_counter``, s), for a caller that times itself too."""
         now = perf_counter()
-        if self._stack:
-            self.times[self._stack[-1]] += now - self._last
-        self._stack.append(stage)
+        stack = self._stack
+        if stack:
+            self.times[stack[-1]] += now - self._last
+        stack.append(stage)
         self._last = now
+        return now
 
-    def exit(self) -> None:
-        """Close the innermost open stage."""
+    def exit(self) -> float:
+        """Close the innermost open stage; returns the time it closed (``perf_counter``, s)."""
         now = perf_counter()
         self.times[self._stack.pop()] += now - self._last
         self._last = now
+        return now
 
     def restart(self) -> None:
         """Start counting the ``search`` remainder from now (at the start of a search)."""

@@ -18,7 +18,7 @@ collision checker's data, also place the geometries
 from __future__ import annotations
 
 import logging
-from collections.abc import Hashable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from time import perf_counter
@@ -36,6 +36,9 @@ from .equilibrium_backends import EquilibriumBackend
 from .profile import StageProfile
 
 log = logging.getLogger(__name__)
+
+# The hot path's NumPy functions, looked up once (module globals, not attributes of np).
+_copyto, _less, _count_nonzero = np.copyto, np.less, np.count_nonzero
 
 
 @dataclass
@@ -104,8 +107,17 @@ class StanceValidity:
         self.stats = stats
         self.margin = float(margin)
         self.features = stance_features(terrain, self.contacts)
-        self._lower = robot.lower - LIMIT_TOLERANCE
-        self._upper = robot.upper + LIMIT_TOLERANCE
+        # Joint limits as one comparison (a NumPy call costs more than its work on 12-32
+        # joints): a buffer [lower, q, upper] over the whole q (the root's coordinates
+        # unbounded), q copied into its middle; [q, upper] < [lower, q] flags every bound
+        # broken.
+        free = np.full(robot.model.nq - len(robot.lower), np.inf)
+        nq = robot.model.nq
+        self._bounds = np.concatenate([-free, robot.lower - LIMIT_TOLERANCE, np.zeros(nq),
+                                       free, robot.upper + LIMIT_TOLERANCE])
+        self._bounds_q = self._bounds[nq:2 * nq]
+        self._q_upper, self._lower_q = self._bounds[nq:], self._bounds[:2 * nq]
+        self._broken = np.empty(2 * nq, dtype=bool)
         self._model = robot.model
         if checker.robot.model.nq != robot.model.nq or checker.robot.name != robot.name:
             raise ValueError(f"the collision checker is {checker.robot.name}'s, not "
@@ -113,6 +125,10 @@ class StanceValidity:
         # One forward kinematics pass per check: the CM's, in the checker's data, places the
         # geometries too (CollisionChecker.in_collision_at_kinematics).
         self._data = checker.data
+        # The backend's test for this stance and margin, bound at the first check (the
+        # stance's tester is built then); its queries are counted in the backend's counters.
+        self._query: Callable[..., bool] | None = None
+        self._counters = backend.counters
         self.torque_limits = bool(torque_limits)
         self.limits = (limits if limits is not None or not torque_limits
                        else joint_torque_limits(robot))
@@ -146,28 +162,37 @@ class StanceValidity:
         stance manifold)."""
         stats = self.stats
         stats.checks += 1
-        self.profile.enter("validity")
-        t0 = perf_counter()
+        profile = self.profile
+        t0 = profile.enter("validity")
         try:
-            j = q[7:]
+            _copyto(self._bounds_q, q)
             # count_nonzero: the same test as .any(), at half its cost on 12–32 joints.
-            out = np.count_nonzero(np.less(j, self._lower) | np.greater(j, self._upper)) > 0
+            out = _count_nonzero(_less(self._q_upper, self._lower_q, out=self._broken)) > 0
             t = perf_counter()
             stats.time_limits += t - t0
             if out:
                 stats.limit_failures += 1
                 return False
             com = pin.centerOfMass(self._model, self._data, q, False)
+            query = self._query
+            if query is None:
+                query = self._query = self.backend.query(self.key, self.stance, self.margin)
+            counters = self._counters
+            tq = perf_counter()
             try:
-                inside = self.backend.contains(self.key, self.stance,
-                                               (float(com[0]), float(com[1])), self.margin)
+                inside = query((float(com[0]), float(com[1])))
             except SolverError as exn:
                 # Undecided is not in equilibrium: the planner only keeps what it certified.
+                t1 = perf_counter()
+                counters.queries += 1
+                counters.time += t1 - tq
                 stats.solver_failures += 1
-                stats.time_equilibrium += perf_counter() - t
+                stats.time_equilibrium += t1 - t
                 log.debug("equilibrium query undecided, configuration rejected: %s", exn)
                 return False
             t1 = perf_counter()
+            counters.queries += 1
+            counters.time += t1 - tq
             stats.time_equilibrium += t1 - t
             if not inside:
                 stats.equilibrium_failures += 1
@@ -188,8 +213,7 @@ class StanceValidity:
                     return False
             return True
         finally:
-            stats.time += perf_counter() - t0
-            self.profile.exit()
+            stats.time += profile.exit() - t0
 
     def __call__(self, x: np.ndarray) -> bool:
         """Validity at planner coordinates x."""

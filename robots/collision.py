@@ -99,6 +99,9 @@ BROAD_PHASE = pin.BroadPhaseManager_SSaPCollisionManager
 it took 12.6 µs per climber query against the dynamic AABB tree's 21.7 µs (TALOS 40 against
 49 µs), with the same verdicts."""
 
+_update_placements = pin.updateGeometryPlacements
+"""Looked up once for the hot path (a module global, not an attribute of ``pin``)."""
+
 ActiveFeatures = Mapping[str, Sequence[Hold]]
 """Limb → the holds at which its contact feature may touch the terrain (a standing limb: its
 hold; a swinging limb: the hold it lifts off and/or the one it touches down on)."""
@@ -430,6 +433,7 @@ class CollisionChecker:
         # reported free; climber-traverse seed 3, session 11). So every pair is reported within
         # HULL_SECURITY_MARGIN and confirmed by coal's collide with contacts (GJK and EPA).
         apply_hull_margin(gm, self.geometry_data, every_pair=True)
+        self._model = robot.model
         self._data = robot.model.createData()
         self._pair_index = {(p.first, p.second): k for k, p in enumerate(gm.collisionPairs)}
         self._box_centre = np.array([b.center for b in terrain.boxes]).reshape(-1, 3)
@@ -865,9 +869,15 @@ class CollisionChecker:
         """:meth:`in_collision` at q whose forward kinematics are already in :attr:`data`
         (``pin.centerOfMass(model, checker.data, q, False)`` computes them, say): the joint
         placements are not computed again, only the geometries' from them."""
-        features = self._prepare(q, features)
-        pin.updateGeometryPlacements(self.robot.model, self._data, self.geometry_model,
-                                     self.geometry_data)
+        # _prepare, inline (the hot path: one check per planner state).
+        if features is None:
+            features = {}
+        if features.keys() != self._active:
+            self._activate(frozenset(features))
+        if self._cull_radius is not None:
+            self._cull(q)
+        self.checks += 1
+        _update_placements(self._model, self._data, self.geometry_model, self.geometry_data)
         self.broadphase.update(False)
         # The manager's own collide, not pin.computeCollisions(manager, callback): the same
         # pass (coal resets the callback; its pair index is read from the callback, not from

@@ -143,8 +143,9 @@ def test_an_undecided_equilibrium_query_rejects_the_configuration(wall):
         SocpPerQuery(DEGENERATE).contains(UNDECIDED_CM)
 
     class Degenerate(SocpBackend):  # the real solver, asked the recorded query
-        def contains(self, key, stance, cm_xy, margin=0.0):
-            return super().contains("degenerate", DEGENERATE, UNDECIDED_CM, margin)
+        def query(self, key, stance, margin=0.0):
+            ask = super().query("degenerate", DEGENERATE, margin)
+            return lambda cm_xy: ask(UNDECIDED_CM)
 
     sc, robot, q, _ = wall
     stats = ValidityStats()

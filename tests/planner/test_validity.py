@@ -109,6 +109,9 @@ def test_the_checks_verdicts_are_those_of_each_stage_evaluated_apart(name):
     assert stats.limit_failures == stages.get("limits", 0)
     assert stats.equilibrium_failures == stages.get("equilibrium", 0)
     assert stats.collision_failures == stages.get("collisions", 0)
+    # Each configuration within its limits was asked of the backend twice: by the check
+    # (through its bound query) and by the reference (through contains); both are counted.
+    assert planner.backend.stats.queries == 2 * (len(qs) - stages["limits"])
     # Every stage rejects some configuration and some pass: the test can fail at each.
     assert set(stages) == {"limits", "equilibrium", "collisions", "valid"}, stages
 
