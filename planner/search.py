@@ -476,12 +476,11 @@ class StancePlanner(TransitionSampling):
         robot = self.robot
         q = robot.to_q(node.x)
         order = self._limb_order(node)
-        # Once a standing limb cannot move (the robot cannot stand without it, it cannot let
-        # go, or it let go and reached no hold), the limbs after it in that order, less
-        # behind, may not move further ahead: that would only deepen the trap
-        # (:meth:`_limb_order`). talos-stairs seed 9: the right foot, second behind, could
-        # not move at expansion 15, the left foot went up a second step ahead of it, and the
-        # right foot stayed on step 1 for the 289 expansions left (docs/NOTES.md, session 14).
+        # The first standing limb in that order (ties among laggards broken as there).
+        laggard = next((limb for limb in order if limb in node.contacts), None) \
+            if self._lags(node.contacts) else None
+        # Once the laggard cannot let go, the other limbs may not move further ahead of it:
+        # that would only deepen the trap (:meth:`_limb_order`).
         widen = True
         for limb in order:
             if time.perf_counter() > deadline:
@@ -497,15 +496,14 @@ class StancePlanner(TransitionSampling):
                     self.stats.guide_failures += 1
                     continue
                 if not standing:
-                    widen = False
+                    widen = widen and limb != laggard
                     continue  # the robot cannot stand without this limb
                 old_hold = node.contacts[limb]
                 t1 = self._lift_off(node, limb)
                 if t1 is None:
                     self.stats.transitions_failed += 1
-                    widen = False
+                    widen = widen and limb != laggard
                     continue
-                moved = False
                 shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
                 for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts, widen):
                     key = (stance_key(node.contacts), limb, hold)
@@ -526,12 +524,9 @@ class StancePlanner(TransitionSampling):
                         self._failed.add(key)
                         self.stats.transitions_failed += 1
                         continue
-                    moved = True
                     yield _Node(new, t2, node.g + 2, node, [],
                                 self._removal_edge(node, limb, old_hold, hold, t1, t2, shared,
                                                    deadline))
-                if not moved:
-                    widen = False
             else:
                 for hold in self._ordered_holds(q, limb, node.contacts, widen):
                     key = (stance_key(node.contacts), limb, hold)

@@ -488,36 +488,6 @@ def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch)
     assert any(planner._spread(c) > spread + 1e-6 for c in children(False))
 
 
-def test_once_any_limb_cannot_move_the_limbs_after_it_move_no_further_ahead(monkeypatch):
-    """The same HyQ stance, the second limb of the order made unable to let go (not the
-    laggard): the laggard's own children are whatever they are, and every child of a limb
-    after the stuck one keeps the stance's spread (session 14's talos-stairs trap: a foot
-    second behind stuck, the last one went a step further ahead)."""
-    sc, planner, q0, stance = _one_limb_ahead("hyq-flat-sparse", "lf", 0.15)
-    from planner.search import _Node
-
-    spread = planner._spread(stance)
-    limb_order, lift_off = planner._limb_order, planner._lift_off
-    order: list[str] = []
-
-    def recorded(node):
-        order[:] = limb_order(node)
-        return list(order)
-
-    def patched(node, limb):
-        return None if limb == order[1] else lift_off(node, limb)
-    monkeypatch.setattr(planner, "_limb_order", recorded)
-    monkeypatch.setattr(planner, "_lift_off", patched)
-    node = _Node(dict(stance), planner.robot.to_x(q0), 0, None, [])
-    moved = []
-    for child in planner._expand(node, float("inf")):
-        (limb,) = [k for k in stance if child.contacts[k] != stance[k]]
-        moved.append((order.index(limb), planner._spread(child.contacts)))
-    assert order[-1] == "lf" and all(limb in stance for limb in order)
-    after = [s for i, s in moved if i > 1]
-    assert after and all(s <= spread + 1e-6 for s in after), moved
-
-
 def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wall, monkeypatch):
     """RRTConnect gets the first share of the budget and KPIECE1 the whole budget when
     RRTConnect finds nothing (here nothing can be found: every state but the two ends is
