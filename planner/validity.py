@@ -179,21 +179,21 @@ class StanceValidity:
                 query = self._query = self.backend.query(self.key, self.stance, self.margin)
             counters = self._counters
             tq = perf_counter()
+            undecided = None
             try:
                 inside = query((float(com[0]), float(com[1])))
             except SolverError as exn:
-                # Undecided is not in equilibrium: the planner only keeps what it certified.
-                t1 = perf_counter()
-                counters.queries += 1
-                counters.time += t1 - tq
-                stats.solver_failures += 1
-                stats.time_equilibrium += t1 - t
-                log.debug("equilibrium query undecided, configuration rejected: %s", exn)
-                return False
+                inside, undecided = False, exn
             t1 = perf_counter()
             counters.queries += 1
             counters.time += t1 - tq
             stats.time_equilibrium += t1 - t
+            if undecided is not None:
+                # Undecided is not in equilibrium: the planner only keeps what it certified.
+                stats.solver_failures += 1
+                log.debug("equilibrium query undecided, configuration rejected: %s",
+                          undecided)
+                return False
             if not inside:
                 stats.equilibrium_failures += 1
                 return False

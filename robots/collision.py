@@ -859,8 +859,7 @@ class CollisionChecker:
         """Whether q breaks the rule: a collision outside the active features (``features``:
         limb → holds, see :data:`ActiveFeatures`; none: no geometry may touch)."""
         features = self._prepare(q, features)
-        pin.updateGeometryPlacements(self.robot.model, self._data, self.geometry_model,
-                                     self.geometry_data, q)
+        _update_placements(self._model, self._data, self.geometry_model, self.geometry_data, q)
         self.broadphase.update(False)
         return self.broadphase.collide(self._first_hit) and self._confirmed(features)
 
@@ -869,14 +868,7 @@ class CollisionChecker:
         """:meth:`in_collision` at q whose forward kinematics are already in :attr:`data`
         (``pin.centerOfMass(model, checker.data, q, False)`` computes them, say): the joint
         placements are not computed again, only the geometries' from them."""
-        # _prepare, inline (the hot path: one check per planner state).
-        if features is None:
-            features = {}
-        if features.keys() != self._active:
-            self._activate(frozenset(features))
-        if self._cull_radius is not None:
-            self._cull(q)
-        self.checks += 1
+        features = self._prepare(q, features)
         _update_placements(self._model, self._data, self.geometry_model, self.geometry_data)
         self.broadphase.update(False)
         # The manager's own collide, not pin.computeCollisions(manager, callback): the same
