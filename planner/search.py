@@ -635,8 +635,6 @@ class StancePlanner(TransitionSampling):
         frontier = [_Entry(self._f(start), next(counter), start)]
         generators: dict[int, Iterator[_Node]] = {}
         closed: set[tuple] = set()
-        # Expansions per (laggard, its hold): the plateau charge (:meth:`_plateau_charge`).
-        plateau: dict[tuple[str, int], int] = {}
         best = start
         while time.perf_counter() < deadline:
             if not frontier:
@@ -660,9 +658,6 @@ class StancePlanner(TransitionSampling):
                 if approach is not None:
                     return self._result(approach, started, "goal reached")
                 self.stats.nodes_expanded += 1
-                pinned = self._pinned(node.contacts)
-                if pinned is not None:
-                    plateau[pinned] = plateau.get(pinned, 0) + 1
                 self.progress(f"expand #{self.stats.nodes_expanded}: {node.g} stance changes, "
                               f"h = {self._h(node):.1f}, frontier {len(frontier)}")
                 generators[id(node)] = self._expand(node, deadline)
@@ -679,31 +674,8 @@ class StancePlanner(TransitionSampling):
                 if self._resolve(child):
                     return self._result(child, started, "goal reached")
                 continue
-            heapq.heappush(frontier, _Entry(self._f(child) + self._plateau_charge(
-                plateau, child.contacts), next(counter), child))
+            heapq.heappush(frontier, _Entry(self._f(child), next(counter), child))
         return self._result(None, started, "time limit reached", best)
-
-    def _pinned(self, contacts: Contacts) -> tuple[str, int] | None:
-        """The laggard of a stance and the hold it stands on (none without lags)."""
-        limb = self._laggard(contacts)
-        return None if limb is None else (limb, contacts[limb])
-
-    def _plateau_charge(self, plateau: dict[tuple[str, int], int], contacts: Contacts
-                        ) -> float:
-        """Stance changes added to a child's f for the search's time on its laggard's hold.
-
-        The heuristic is the laggard's vote (:class:`GoalHeuristic`), so every stance that
-        keeps the laggard on one hold has nearly one h, and when the laggard cannot let go
-        there, the search expands the whole plateau of those stances (the other limbs' holds
-        combined) before it backs up: talos-stairs seed 9 spent 354 of 370 expansions with
-        its left foot on one tread, and found nothing in 60 s. Each expansion with the
-        laggard on a hold charges the children that keep it there 1/(number of limbs) stance
-        changes: a gait cycle moves every limb once, so one cycle's worth of expansions
-        stuck behind one hold costs one stance change. A unit of the search, not of the
-        terrain: no metres. The charge breaks admissibility, which the weighted heuristic
-        has already given up."""
-        pinned = self._pinned(contacts)
-        return 0.0 if pinned is None else plateau.get(pinned, 0) / len(self.robot.limbs)
 
     def _h(self, node: _Node) -> float:
         return float(self.heuristic(self.robot, self.terrain, node.contacts,
