@@ -149,6 +149,10 @@ class SearchStats:
     guide_failures: int = 0
     """Guiding-cache queries Clarabel could not decide (those samples fall back to random
     ones; the stance is skipped when its region cannot be started)."""
+    laggards_stuck: int = 0
+    """Expansions whose laggard could not let go of its hold (the robot cannot stand
+    without it, or no lift-off posture was found): each charges the stances that keep it
+    there (:meth:`StancePlanner._stuck_charge`)."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -212,6 +216,7 @@ class StancePlanner(TransitionSampling):
         self._validity: dict[tuple, StanceValidity] = {}
         self._stances: dict[tuple, Stance] = {}
         self._failed: set[tuple] = set()
+        self._stuck: dict[tuple[str, int], int] = {}  # (laggard, hold) -> expansions stuck
         self._holds = np.array([h.position for h in self.terrain.holds])
         self._deadline = time.perf_counter() + self.settings.time_limit
 
@@ -496,12 +501,16 @@ class StancePlanner(TransitionSampling):
                     self.stats.guide_failures += 1
                     continue
                 if not standing:
+                    if limb == laggard:
+                        self._stuck_on(node.contacts, limb)
                     widen = widen and limb != laggard
                     continue  # the robot cannot stand without this limb
                 old_hold = node.contacts[limb]
                 t1 = self._lift_off(node, limb)
                 if t1 is None:
                     self.stats.transitions_failed += 1
+                    if limb == laggard:
+                        self._stuck_on(node.contacts, limb)
                     widen = widen and limb != laggard
                     continue
                 shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
@@ -635,6 +644,7 @@ class StancePlanner(TransitionSampling):
         frontier = [_Entry(self._f(start), next(counter), start)]
         generators: dict[int, Iterator[_Node]] = {}
         closed: set[tuple] = set()
+        self._stuck.clear()
         best = start
         while time.perf_counter() < deadline:
             if not frontier:
@@ -674,8 +684,36 @@ class StancePlanner(TransitionSampling):
                 if self._resolve(child):
                     return self._result(child, started, "goal reached")
                 continue
-            heapq.heappush(frontier, _Entry(self._f(child), next(counter), child))
+            heapq.heappush(frontier, _Entry(self._f(child) + self._stuck_charge(child.contacts),
+                                            next(counter), child))
         return self._result(None, started, "time limit reached", best)
+
+    def _stuck_on(self, contacts: Contacts, limb: str) -> None:
+        """Record an expansion in which ``limb``, the laggard, could not let go of its hold."""
+        key = (limb, contacts[limb])
+        self._stuck[key] = self._stuck.get(key, 0) + 1
+        self.stats.laggards_stuck += 1
+
+    def _stuck_charge(self, contacts: Contacts) -> float:
+        """Stance changes added to the f of a stance whose laggard is on a hold it has been
+        stuck on: 1/(number of limbs) per expansion that found it stuck there
+        (:meth:`_stuck_on`). With limbs tied for the most lag, the charge is the one of
+        :meth:`_laggard` (the first of them), while an expansion records whichever of them
+        it moved first (ties at random): charging all of them was worse in a side-by-side
+        run (talos-stairs summed 273 → 337 s, docs/NOTES.md, session 16).
+
+        The heuristic is the laggard's vote (:class:`GoalHeuristic`), so the stances that
+        keep a stuck laggard on its hold (the other limbs' holds combined) all have nearly
+        one h, and the search expanded that whole plateau before it backed up: talos-stairs
+        seed 9 spent 354 of 370 expansions with one foot on one tread and found nothing in
+        60 s. A gait cycle moves every limb once, so a cycle's worth of expansions stuck
+        behind one hold costs one stance change: a unit of the search, not of the terrain.
+        A stance whose laggard can let go is never charged. The charge gives up
+        admissibility, which the weighted heuristic has already given up."""
+        limb = self._laggard(contacts)
+        if limb is None:
+            return 0.0
+        return self._stuck.get((limb, contacts[limb]), 0) / len(self.robot.limbs)
 
     def _h(self, node: _Node) -> float:
         return float(self.heuristic(self.robot, self.terrain, node.contacts,

@@ -488,6 +488,58 @@ def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch)
     assert any(planner._spread(c) > spread + 1e-6 for c in children(False))
 
 
+def test_a_stuck_laggard_charges_the_stances_that_keep_it_on_its_hold(monkeypatch):
+    """HyQ with its left front foot a step ahead: an expansion whose laggard (the first limb
+    it moves) cannot lift off records it stuck on its hold, and a stance is then charged
+    1/(number of limbs) stance changes per such record of its laggard (the limb that lags
+    most, the first of those tied) on its hold; an expansion whose laggard lifts off records
+    nothing."""
+    from planner.search import _Node
+
+    sc, planner, q0, stance = _one_limb_ahead("hyq-flat-sparse", "lf", 0.15)
+    n = len(planner.robot.limbs)
+    assert planner._stuck_charge(stance) == 0.0
+    x0 = planner.robot.to_x(q0)
+    limb_order, lift_off = planner._limb_order, planner._lift_off
+    moved_first: list[str] = []  # each expansion's laggard: HyQ has no free limbs
+
+    def expand(laggard_stuck: bool) -> list[dict]:
+        def recorded(node):
+            order = limb_order(node)
+            moved_first.append(order[0])
+            return order
+
+        def patched(node, limb):
+            return None if laggard_stuck and limb == moved_first[-1] else lift_off(node, limb)
+        monkeypatch.setattr(planner, "_limb_order", recorded)
+        monkeypatch.setattr(planner, "_lift_off", patched)
+        return [c.contacts for c in planner._expand(_Node(dict(stance), x0, 0, None, []),
+                                                    float("inf"))]
+
+    def expected(contacts: dict, stuck: list[str]) -> float:
+        """The charge recounted from the recorded laggards and the heuristic's lags."""
+        lags = planner.heuristic.lags(planner.robot, sc.terrain, contacts)
+        first = next(k for k in lags if lags[k] == max(lags.values()))  # ties: the first
+        return sum(1 for limb in stuck if limb == first and contacts[first] == stance[first]
+                   ) / n
+
+    assert expand(False) and planner.stats.laggards_stuck == 0 and not planner._stuck
+    stuck: list[str] = []
+    for _ in range(3):
+        children = expand(True)
+        stuck.append(moved_first[-1])
+        assert moved_first[-1] != "lf"  # lf is ahead: never the laggard
+    assert planner.stats.laggards_stuck == 3
+    assert sum(planner._stuck.values()) == 3
+    assert planner._stuck_charge(stance) == pytest.approx(expected(stance, stuck))
+    charges = [planner._stuck_charge(child) for child in children]
+    assert charges == pytest.approx([expected(child, stuck) for child in children])
+    assert any(c > 0 for c in charges)  # children that moved another limb keep the charge
+    free = (h for h in range(len(sc.terrain.holds)) if h not in stance.values())
+    elsewhere = {**stance, **{limb: next(free) for limb in set(stuck)}}
+    assert planner._stuck_charge(elsewhere) == 0.0  # the stuck limbs moved on
+
+
 def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wall, monkeypatch):
     """RRTConnect gets the first share of the budget and KPIECE1 the whole budget when
     RRTConnect finds nothing (here nothing can be found: every state but the two ends is
