@@ -485,8 +485,14 @@ class StancePlanner(TransitionSampling):
         laggard = next((limb for limb in order if limb in node.contacts), None) \
             if self._lags(node.contacts) else None
         # Once the laggard cannot let go, the other limbs may not move further ahead of it:
-        # that would only deepen the trap (:meth:`_limb_order`).
+        # that would only deepen the trap (:meth:`_limb_order`); the search records it stuck.
         widen = True
+
+        def cannot_let_go(limb: str) -> None:
+            nonlocal widen
+            if limb == laggard:
+                widen = False
+                self._stuck_on(node.contacts, limb)
         for limb in order:
             if time.perf_counter() > deadline:
                 break
@@ -501,17 +507,13 @@ class StancePlanner(TransitionSampling):
                     self.stats.guide_failures += 1
                     continue
                 if not standing:
-                    if limb == laggard:
-                        self._stuck_on(node.contacts, limb)
-                    widen = widen and limb != laggard
+                    cannot_let_go(limb)
                     continue  # the robot cannot stand without this limb
                 old_hold = node.contacts[limb]
                 t1 = self._lift_off(node, limb)
                 if t1 is None:
                     self.stats.transitions_failed += 1
-                    if limb == laggard:
-                        self._stuck_on(node.contacts, limb)
-                    widen = widen and limb != laggard
+                    cannot_let_go(limb)
                     continue
                 shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
                 for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts, widen):
@@ -708,8 +710,10 @@ class StancePlanner(TransitionSampling):
         seed 9 spent 354 of 370 expansions with one foot on one tread and found nothing in
         60 s. A gait cycle moves every limb once, so a cycle's worth of expansions stuck
         behind one hold costs one stance change: a unit of the search, not of the terrain.
-        A stance whose laggard can let go is never charged. The charge gives up
-        admissibility, which the weighted heuristic has already given up."""
+        A hold no expansion found its laggard stuck on is never charged. The charge gives
+        up admissibility, which the weighted heuristic has already given up."""
+        if not self._stuck:
+            return 0.0  # nothing stuck yet: no lags to compute
         limb = self._laggard(contacts)
         if limb is None:
             return 0.0
