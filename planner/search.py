@@ -515,6 +515,8 @@ class StancePlanner(TransitionSampling):
                     self.stats.transitions_failed += 1
                     cannot_let_go(limb)
                     continue
+                if limb == laggard:
+                    self._stuck.pop((limb, old_hold), None)  # it let go: no longer stuck there
                 shared: dict[str, list[np.ndarray] | None] = {}  # the path to t1, once planned
                 for hold in self._ordered_holds(robot.to_q(t1), limb, node.contacts, widen):
                     key = (stance_key(node.contacts), limb, hold)
@@ -710,8 +712,11 @@ class StancePlanner(TransitionSampling):
         seed 9 spent 354 of 370 expansions with one foot on one tread and found nothing in
         60 s. A gait cycle moves every limb once, so a cycle's worth of expansions stuck
         behind one hold costs one stance change: a unit of the search, not of the terrain.
-        A hold no expansion found its laggard stuck on is never charged. The charge gives
-        up admissibility, which the weighted heuristic has already given up."""
+        A hold no expansion found its laggard stuck on is never charged, and a hold stops
+        being charged once an expansion finds its laggard able to let go of it (a lift-off
+        posture found, :meth:`_expand`): a laggard stuck once at a stair edge or behind a
+        hand often frees itself a move or two later. The charge gives up admissibility,
+        which the weighted heuristic has already given up."""
         if not self._stuck:
             return 0.0  # nothing stuck yet: no lags to compute
         limb = self._laggard(contacts)

@@ -493,7 +493,7 @@ def test_a_stuck_laggard_charges_the_stances_that_keep_it_on_its_hold(monkeypatc
     it moves) cannot lift off records it stuck on its hold, and a stance is then charged
     1/(number of limbs) stance changes per such record of its laggard (the limb that lags
     most, the first of those tied) on its hold; an expansion whose laggard lifts off records
-    nothing."""
+    nothing and releases that hold's records."""
     from planner.search import _Node
 
     sc, planner, q0, stance = _one_limb_ahead("hyq-flat-sparse", "lf", 0.15)
@@ -503,9 +503,11 @@ def test_a_stuck_laggard_charges_the_stances_that_keep_it_on_its_hold(monkeypatc
     limb_order, lift_off = planner._limb_order, planner._lift_off
     moved_first: list[str] = []  # each expansion's laggard: HyQ has no free limbs
 
-    def expand(laggard_stuck: bool) -> list[dict]:
+    def expand(laggard_stuck: bool, first: str | None = None) -> list[dict]:
         def recorded(node):
             order = limb_order(node)
+            if first is not None:  # a limb tied for the most lag, first of the tied ones
+                order = [first] + [limb for limb in order if limb != first]
             moved_first.append(order[0])
             return order
 
@@ -538,6 +540,13 @@ def test_a_stuck_laggard_charges_the_stances_that_keep_it_on_its_hold(monkeypatc
     free = (h for h in range(len(sc.terrain.holds)) if h not in stance.values())
     elsewhere = {**stance, **{limb: next(free) for limb in set(stuck)}}
     assert planner._stuck_charge(elsewhere) == 0.0  # the stuck limbs moved on
+    held = dict(planner._stuck)
+    released = (stuck[-1], stance[stuck[-1]])
+    assert released in held
+    expand(False, first=stuck[-1])  # it lifts off: that hold is no longer charged
+    assert moved_first[-1] == stuck[-1] and released not in planner._stuck
+    assert planner._stuck == {k: v for k, v in held.items() if k != released}
+    assert planner.stats.laggards_stuck == 3
 
 
 def test_the_default_portfolio_runs_rrtconnect_then_kpiece1_on_what_it_leaves(wall, monkeypatch):
