@@ -25,3 +25,8 @@ class UnknownBackend(PlannerError, KeyError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class RaceError(PlannerError):
+    """Parallel searches (:mod:`planner.racing`) could not be started: ``os.fork`` is
+    unavailable or failed."""

@@ -38,6 +38,7 @@ from robots import (
 )
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
+from .exceptions import PlannerError
 from .heuristic import GoalHeuristic, typical_step
 from .one_step import (
     DEFAULT_RESOLUTION,
@@ -100,6 +101,10 @@ class PlannerSettings:
     """Equilibrium margin (m): the CM's distance from the support region's boundary."""
     torque_limits: bool = False
     """Whether the motors must hold every configuration (joint-torque limits, robots.torques)."""
+    searches: int = 1
+    """Independent searches raced on the machine's cores, the first plan winning
+    (:mod:`planner.racing`); 1 is the plain search. More than the cores free for this task
+    only slows each of them down."""
 
 
 @dataclass
@@ -219,6 +224,9 @@ class StancePlanner(TransitionSampling):
         self._stuck: dict[tuple[str, int], int] = {}  # (laggard, hold) -> expansions stuck
         self._holds = np.array([h.position for h in self.terrain.holds])
         self._deadline = time.perf_counter() + self.settings.time_limit
+        self._stop: Callable[[], bool] | None = None
+        """Asked once per iteration of the search loop: stop now (a raced search,
+        :mod:`planner.racing`, found a plan)."""
 
     # ------------------------------------------------------------------ per-stance objects
     def kinematics(self, contacts: Contacts) -> StanceKinematics:
@@ -624,14 +632,27 @@ class StancePlanner(TransitionSampling):
 
     # ------------------------------------------------------------------ search
     def solve(self, q_start: np.ndarray | None = None) -> PlanResult:
-        """Search until the goal is reached or the time limit passes."""
+        """Search until the goal is reached or the time limit passes (with
+        ``settings.searches`` > 1, that many searches race: :mod:`planner.racing`)."""
+        searches = self.settings.searches
+        if isinstance(searches, bool) or not isinstance(searches, int) or searches < 1:
+            raise PlannerError(f"searches must be a whole number >= 1, got {searches!r}")
         started = time.perf_counter()
-        deadline = started + self.settings.time_limit
-        self._deadline = deadline
-        seed_ompl(self.settings.seed)
+        self._deadline = started + self.settings.time_limit
         if q_start is None:
             q_start, _ = find_start_configuration(self.scenario, seed=self.settings.seed,
                                                   margin=self.settings.margin)
+        if searches > 1:
+            from .racing import race
+
+            return race(self, q_start, searches, started)
+        return self._search(q_start, started)
+
+    def _search(self, q_start: np.ndarray, started: float) -> PlanResult:
+        """The search from ``q_start`` (:meth:`solve`), until ``self._deadline``; its time
+        counted from ``started``."""
+        deadline = self._deadline
+        seed_ompl(self.settings.seed)
         start = _Node(dict(self.scenario.start_stance), self.robot.to_x(q_start), 0, None, [])
         anchor = getattr(self.heuristic, "anchor", None)
         if anchor is not None:
@@ -651,6 +672,9 @@ class StancePlanner(TransitionSampling):
         self._stuck.clear()
         best = start
         while time.perf_counter() < deadline:
+            if self._stop is not None and self._stop():
+                return self._result(None, started, "stopped: a parallel search found a plan",
+                                    best)
             if not frontier:
                 # Every transition sampled so far failed: restart from the start with fresh
                 # samples (sampling is random, so a new round may succeed).

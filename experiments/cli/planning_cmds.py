@@ -7,7 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from .common import UsageError, _ensure_parent, _nonnegative_float, _positive_float
+from .common import (
+    UsageError,
+    _ensure_parent,
+    _nonnegative_float,
+    _positive_float,
+    _positive_int,
+)
 
 PLANNER_CHOICES = ("RRTConnect+KPIECE1", "KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1",
                    "LBKPIECE1")
@@ -28,6 +34,10 @@ def add_planning_parsers(sub, epilog: str) -> None:
     plan.add_argument("--time-limit", type=_positive_float("--time-limit"), default=60.0,
                       metavar="S", help="search time limit in seconds (default 60)")
     plan.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    plan.add_argument("--searches", type=_positive_int("--searches"), default=1, metavar="N",
+                      help="race N independent searches on the machine's cores (forked "
+                      "copies with seeds drawn from --seed; the first plan found wins; "
+                      "default 1: one search)")
     plan.add_argument("--equilibrium", default="test-sample",
                       choices=("test-sample", "socp", "project", "polygon", "linear"),
                       help="equilibrium test of the validity checker (default test-sample)")
@@ -91,7 +101,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     settings = PlannerSettings(time_limit=args.time_limit, seed=args.seed,
                                equilibrium=args.equilibrium, planner=args.planner,
                                resolution=args.resolution, guided=not args.no_guided,
-                               margin=args.margin, torque_limits=args.torque_limits)
+                               margin=args.margin, torque_limits=args.torque_limits,
+                               searches=args.searches)
     heuristic = GoalHeuristic(scenario.goal, weight=args.heuristic_weight)
     progress = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if args.out:
@@ -102,6 +113,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         limits = joint_torque_limits(scenario.robot())  # missing limits: bad input, before any work
     print(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
           f"seed {args.seed}, equilibrium {args.equilibrium}"
+          + (f", {args.searches} searches racing" if args.searches > 1 else "")
           + (f", torque limits {min(limits.values):g}–{max(limits.values):g} N·m"
              if args.torque_limits else ""), file=sys.stderr)
     result = StancePlanner(scenario, settings, heuristic=heuristic, progress=progress).solve()
@@ -116,6 +128,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
           f"{search['transitions_failed']}"
           + (f"; torque SOCPs {s['validity']['torque_checks']}, rejected "
              f"{s['validity']['torque_failures']}" if args.torque_limits else ""))
+    race = s.get("race")
+    if race is not None and race["winner"] is not None:
+        print(f"race: search {race['winner']} of {race['searches']} won "
+              f"(seed {race['winner_seed']}; replay it alone with --seed {race['winner_seed']})")
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")
