@@ -22,7 +22,7 @@ from typing import Any, TextIO
 
 from .config import BatchConfig
 from .errors import BatchError
-from .executors import DaskCluster, LocalPool, SchedulerLost
+from .executors import DaskCluster, LocalPool, SchedulerLost, available_cores
 from .store import ResultsStore
 from .task import code_version
 
@@ -159,6 +159,13 @@ def run_batch(config: BatchConfig, out: str | Path, *, workers: int | None = Non
             print(f"{config.name}: {len(tasks)} tasks, {summary.skipped} already stored, "
                   f"{len(todo)} to run on {executor.name}; results in {store.path}",
                   file=stream, flush=True)
+            searches = max((int(t.settings.get("searches", 1)) for t in todo), default=1)
+            if isinstance(executor, LocalPool) and searches > 1 \
+                    and executor.workers * searches > available_cores():
+                print(f"note: {executor.workers} worker(s) x {searches} racing searches per "
+                      f"task is more processes than this machine's {available_cores()} cores: "
+                      "every search runs slower, and planning times are not comparable with "
+                      "a run that has a core per search", file=stream, flush=True)
             if isinstance(executor, DaskCluster) and not executor.workers:
                 print("no Dask workers connected yet: the tasks wait for them", file=stream,
                       flush=True)

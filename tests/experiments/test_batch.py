@@ -75,7 +75,7 @@ def test_every_shipped_batch_file_loads_with_shipped_scenarios(path):
 
 
 def test_the_suites_cover_every_shipped_scenario():
-    for name in ("suite.toml", "suite-3.toml"):
+    for name in ("suite.toml", "suite-race.toml", "suite-3.toml"):
         cfg = load_batch(SHIPPED.parent / name)
         # every scenario but the torque-limited one (planned with torque limits in its batch)
         assert set(cfg.scenarios) >= set(available_scenarios()) - {"climber-wall-torques"}
