@@ -116,12 +116,13 @@ def race(planner: StancePlanner, q_start: np.ndarray, searches: int,
                 winner = found[0].index
     finally:
         planner._stop = None
+        # Copies that ended without a result (an error, a crash) before any was stopped.
+        failed = [c.index for c in copies if c.done and c.result is None]
         _stop(copies)
     record: dict[str, Any] = {
         "searches": searches, "seeds": seeds, "winner": winner,
         "winner_seed": None if winner is None else seeds[winner],
-        "failed_copies": [c.index for c in copies if c.done and c.result is None],
-        "wall_s": time.perf_counter() - started}
+        "failed_copies": failed, "wall_s": time.perf_counter() - started}
     if winner is None or winner == 0:
         own.stats["race"] = record
         if own.plan is not None:
@@ -169,8 +170,8 @@ def _fork(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
 
 def _run_copy(planner: StancePlanner, q_start: np.ndarray, seed: int, deadline: float,
               started: float) -> dict[str, Any]:
-    planner.settings = replace(planner.settings, seed=seed, searches=1,
-                               time_limit=max(0.0, deadline - time.perf_counter()))
+    planner.settings = replace(planner.settings, seed=seed, searches=1)
+    planner._deadline = deadline
     planner.rng = np.random.default_rng(seed)
     planner.progress = lambda message: None
     result = planner._search(q_start, started)

@@ -59,6 +59,7 @@ def test_a_race_returns_a_verified_plan_and_leaves_no_process_behind(slope):
     assert race["searches"] == 2 and race["seeds"] == [1, racer_seed(1, 1)]
     assert race["winner"] in (0, 1) and race["winner_seed"] == race["seeds"][race["winner"]]
     assert result.plan.stats["race"] == race
+    assert race["failed_copies"] == []  # the loser was stopped, not failed
     assert np.allclose(result.plan.steps[0].path[0], q0)  # every search starts where asked
     assert verify_plan(result.plan).ok
     assert _children(os.getpid()) == []
