@@ -20,7 +20,7 @@ from .equilibrium_backends import (
     TestSampleBackend,
     make_backend,
 )
-from .exceptions import PlanFileError, PlannerError, UnknownBackend
+from .exceptions import PlanFileError, PlannerError, RaceError, UnknownBackend
 from .heuristic import GoalHeuristic
 from .one_step import OneStepResult, plan_one_step
 from .plan import Plan, PlanStep, configuration_distance
@@ -44,6 +44,7 @@ __all__ = [
     "PlannerSettings",
     "PolygonBackend",
     "ProjectBackend",
+    "RaceError",
     "SocpBackend",
     "StancePlanner",
     "StanceValidity",

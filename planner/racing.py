@@ -9,19 +9,20 @@ Las Vegas algorithms*, 1993; Gomes and Selman, *Algorithm portfolios*, AI 2001):
 it cuts the tail most, where one search's luck is worst.
 
 ``PlannerSettings(searches=k)`` makes :meth:`planner.StancePlanner.solve` find the start
-configuration once, fork k − 1 copies of the planner (``os.fork``: the robot, the terrain and
-the collision checker are shared copy-on-write, nothing is rebuilt or re-imported), and run
-search 0 itself with the requested seed (so ``searches = 1`` is the plain search); search i
-runs with :func:`racer_seed` (seed, i). Every search has the same deadline. The first plan
-found is returned, with the winner's statistics and a ``race`` record (searches, the seeds,
-the winner); the other searches are stopped. A copy sends its result back as JSON on a pipe
-(a plan file's form, :meth:`planner.Plan.to_dict`), never as a pickle. Copies die with the
-process that forked them (``PR_SET_PDEATHSIG`` on Linux) and ignore Ctrl-C, which the parent
-handles.
+configuration once (with the given seed), then fork k copies of the planner (``os.fork``:
+the robot, the terrain and the collision checker are shared copy-on-write, nothing is rebuilt
+or re-imported) and wait for them, using no CPU itself. Search 0 keeps the seed (and the
+planner's progress messages), search i runs with :func:`racer_seed` (seed, i); every search
+has the same deadline. The first plan found is returned at once, with its search's
+statistics and a ``race`` record (the searches' seeds, the winner, copies that failed); the
+other searches are stopped. If none finds a plan, search 0's result is returned. A copy sends
+its result back as JSON on a pipe (a plan file's form, :meth:`planner.Plan.to_dict`), never as
+a pickle. Copies die with the thread that forked them (``PR_SET_PDEATHSIG`` on Linux) and
+ignore Ctrl-C, which the waiting process handles: it stops and reaps every copy whatever
+ends the wait.
 
 Which search wins depends on timing, as the one-step motions' time budgets already make a
-single search's plan do; ``race.winner_seed`` with ``searches = 1`` replays the winner's
-search alone.
+single search's plan do.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import os
 import select
 import signal
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,18 +48,28 @@ if TYPE_CHECKING:  # pragma: no cover
 log = logging.getLogger(__name__)
 
 RESULT_GRACE_S: float = 30.0
-"""Seconds past the common deadline that the parent waits for the copies' results when its
-own search found nothing (a copy that reached the goal just before the deadline still merges
-its moves and assembles its plan), before it stops them."""
+"""Seconds past the common deadline that the race waits for results (a search that reached
+the goal just before the deadline still merges its moves and assembles its plan) before it
+stops the copies still running."""
 
 STOP_WAIT_S: float = 2.0
-"""Seconds a stopped copy is given to exit after SIGTERM before SIGKILL."""
+"""Seconds a stopped copy is given to exit after SIGTERM, before SIGKILL."""
+
+REAP_POLL_S: float = 0.01
+"""Seconds between checks that a stopped copy has exited."""
+
+READ_CHUNK_BYTES: int = 1 << 20
+"""Bytes read from a copy's pipe per call."""
+
+PR_SET_PDEATHSIG: int = 1
+"""prctl(2) option: the signal a process gets when the thread that forked it exits."""
 
 
 def racer_seed(seed: int, index: int) -> int:
     """The seed of search ``index`` of a race started with ``seed``: ``seed`` itself for
-    search 0, else a 31-bit seed drawn from ``SeedSequence([seed, index])`` (independent
-    streams, not neighbouring seeds; never 0, which OMPL reads as "seed from the clock")."""
+    search 0, else a 31-bit seed drawn from ``SeedSequence([|seed|, seed < 0, index])``
+    (independent streams, not neighbouring seeds; never 0, which OMPL reads as "seed from
+    the clock")."""
     if index == 0:
         return int(seed)
     state = np.random.SeedSequence([abs(int(seed)), int(seed) < 0, index]).generate_state(1)
@@ -67,125 +78,148 @@ def racer_seed(seed: int, index: int) -> int:
 
 @dataclass
 class _Copy:
+    """One forked search: its index and seed, process, the read end of its pipe, the bytes
+    read so far, and its parsed result once the pipe has ended (``None``: it failed)."""
+
     index: int
     seed: int
     pid: int
     fd: int
-    buffer: bytearray
+    buffer: bytearray = field(default_factory=bytearray)
     done: bool = False
     result: dict[str, Any] | None = None
+    error: str | None = None
 
 
 def race(planner: StancePlanner, q_start: np.ndarray, searches: int,
          started: float) -> PlanResult:
-    """Run ``searches`` independent searches of ``planner``'s scenario from ``q_start``, in
-    this process and ``searches`` − 1 forked copies, until ``planner``'s deadline; the first
-    plan found (see the module docstring). Times are counted from ``started``."""
-    from .search import PlanResult
+    """Run ``searches`` independent searches of ``planner``'s scenario from ``q_start`` in
+    forked copies, until ``planner``'s deadline; the first plan found (see the module
+    docstring). Times are counted from ``started``.
 
+    Raises:
+        RaceError: no copy could be forked, or every search failed with an error.
+    """
     if not hasattr(os, "fork"):  # pragma: no cover - not POSIX
         raise RaceError("parallel searches need os.fork (POSIX)")
     deadline = planner._deadline
     seeds = [racer_seed(planner.settings.seed, i) for i in range(searches)]
     copies: list[_Copy] = []
+    winner: _Copy | None = None
+    stopped: list[int] = []
     try:
-        for i in range(1, searches):
-            copies.append(_fork(planner, q_start, i, seeds[i], deadline, started))
-    except OSError as exn:
-        _stop(copies)
-        raise RaceError(f"cannot start parallel search: {exn}") from None
-    planner.progress(f"race: {searches} searches, seeds {seeds}")
-
-    def someone_found() -> bool:
-        _read(copies, 0.0)
-        return any(c.result is not None and c.result.get("found") for c in copies)
-
-    try:
-        planner._stop = someone_found
-        own = planner._search(q_start, started)
-        winner: int | None = 0 if own.found else None
-        if winner is None:
-            # Our search stopped (a copy found a plan) or ran out of time: collect the copies.
-            limit = max(deadline, time.perf_counter()) + RESULT_GRACE_S
-            while not all(c.done for c in copies) and time.perf_counter() < limit:
-                _read(copies, 0.2)
-                if any(c.result is not None and c.result.get("found") for c in copies):
-                    break
-            found = [c for c in copies if c.result is not None and c.result.get("found")]
-            if found:
-                winner = found[0].index
+        for i in range(searches):
+            copies.append(_fork(planner, q_start, i, seeds[i], started))
+        planner.progress(f"race: {searches} searches, seeds {seeds}")
+        limit = deadline + RESULT_GRACE_S
+        while winner is None and not all(c.done for c in copies):
+            wait = limit - time.perf_counter()
+            if wait <= 0:
+                break
+            _read(copies, wait)
+            winner = next((c for c in copies if c.result is not None and c.result["found"]),
+                          None)
     finally:
-        planner._stop = None
-        # Copies that ended without a result (an error, a crash) before any was stopped.
-        failed = [c.index for c in copies if c.done and c.result is None]
+        stopped = [c.index for c in copies if not c.done]
         _stop(copies)
+    failed = [c.index for c in copies if c.error is not None]
+    for c in copies:
+        if c.error is not None:
+            log.warning("parallel search %d (seed %d) failed: %s", c.index, c.seed, c.error)
+    chosen = winner or next((c for c in copies if c.result is not None), None)
+    if chosen is None or chosen.result is None:
+        raise RaceError("every parallel search failed: " + "; ".join(
+            f"search {c.index}: {c.error}" for c in copies))
     record: dict[str, Any] = {
-        "searches": searches, "seeds": seeds, "winner": winner,
-        "winner_seed": None if winner is None else seeds[winner],
-        "failed_copies": failed, "wall_s": time.perf_counter() - started}
-    if winner is None or winner == 0:
-        own.stats["race"] = record
-        if own.plan is not None:
-            own.plan.stats["race"] = record
-        return own
-    copy = next(c for c in copies if c.index == winner)
-    assert copy.result is not None
-    planner.progress(f"race: search {winner} (seed {seeds[winner]}) found a plan first")
-    stats = dict(copy.result["stats"])
+        "searches": searches, "seeds": seeds,
+        "winner": None if winner is None else winner.index,
+        "winner_seed": None if winner is None else winner.seed,
+        "failed": failed, "stopped": stopped, "wall_s": time.perf_counter() - started}
+    if winner is not None:
+        planner.progress(f"race: search {winner.index} (seed {winner.seed}) found a plan "
+                         "first")
+    return _result(chosen.result, chosen.index, record)
+
+
+def _result(doc: dict[str, Any], index: int, record: dict[str, Any]) -> PlanResult:
+    """A copy's result document as a :class:`PlanResult`, with the race's record."""
+    from .search import PlanResult
+
+    stats = dict(doc["stats"])
     stats["race"] = record
-    plan = Plan.from_dict(copy.result["plan"], f"search {winner}")
-    plan.stats["race"] = record
-    return PlanResult(True, plan, stats, copy.result["message"])
+    plan = None
+    if doc["plan"] is not None:
+        plan = Plan.from_dict(doc["plan"], f"search {index}")
+        plan.stats["race"] = record
+    return PlanResult(bool(doc["found"]), plan, stats, str(doc["message"]))
 
 
 def _fork(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
-          deadline: float, started: float) -> _Copy:
+          started: float) -> _Copy:
+    """Fork the copy that runs search ``index`` with ``seed`` and writes its result (a JSON
+    document: found, message, stats, plan; or an error) to a pipe, then exits."""
     parent = os.getpid()
     read_fd, write_fd = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the copy: search, write the result, exit without the parent's cleanup
+    try:
+        pid = os.fork()
+    except OSError as exn:
+        os.close(read_fd)
+        os.close(write_fd)
+        raise RaceError(f"cannot start parallel search {index}: {exn}") from None
+    if pid == 0:  # the copy: search, write the result, exit without the parent's clean-up
         status = 0
         try:
             os.close(read_fd)
             _die_with_parent(parent)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            payload = _run_copy(planner, q_start, seed, deadline, started)
-        except BaseException as exn:
-            payload = {"found": False, "error": f"{type(exn).__name__}: {exn}"}
+            data = json.dumps(_run_copy(planner, q_start, index, seed, started),
+                              default=_plain).encode()
+        except BaseException as exn:  # reported to the parent, never raised here
+            data = json.dumps({"error": f"{type(exn).__name__}: {exn}"}).encode()
             status = 1
         try:
-            data = json.dumps(payload).encode()
             view = memoryview(data)
             while view:
                 view = view[os.write(write_fd, view):]
             os.close(write_fd)
-        except BaseException:
+        except BaseException:  # the parent sees a copy without a result
             status = 1
         os._exit(status)
     os.close(write_fd)
     os.set_blocking(read_fd, False)
-    return _Copy(index, seed, pid, read_fd, bytearray())
+    return _Copy(index, seed, pid, read_fd)
 
 
-def _run_copy(planner: StancePlanner, q_start: np.ndarray, seed: int, deadline: float,
+def _run_copy(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
               started: float) -> dict[str, Any]:
+    """Search ``index`` in the copy: the planner re-seeded (search 0 keeps its progress
+    messages; the others are silent)."""
     planner.settings = replace(planner.settings, seed=seed, searches=1)
-    planner._deadline = deadline
     planner.rng = np.random.default_rng(seed)
-    planner.progress = lambda message: None
+    if index > 0:
+        planner.progress = lambda message: None
     result = planner._search(q_start, started)
     return {"found": result.found, "message": result.message, "stats": result.stats,
             "plan": None if result.plan is None else result.plan.to_dict()}
 
 
+def _plain(value: Any) -> Any:
+    """JSON form of the NumPy values a search's statistics may hold."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
 def _die_with_parent(parent: int) -> None:
-    """SIGKILL this copy when the process that forked it dies (Linux); exit now if it
-    already has."""
+    """SIGKILL this copy when the thread that forked it exits (Linux); exit now if the
+    process that forked it already has."""
     try:
         import ctypes
 
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
     except (OSError, AttributeError):  # pragma: no cover - not Linux
         pass
     if os.getppid() != parent:
@@ -193,8 +227,8 @@ def _die_with_parent(parent: int) -> None:
 
 
 def _read(copies: list[_Copy], timeout: float) -> None:
-    """Read what the copies have written; a copy whose pipe reached its end is done (its
-    result parsed, or None if it died without one)."""
+    """Wait up to ``timeout`` s for a copy to write, and read what the copies have written;
+    a copy whose pipe has ended is done, with its result parsed, or its error."""
     open_fds = [c.fd for c in copies if not c.done]
     if not open_fds:
         return
@@ -204,26 +238,30 @@ def _read(copies: list[_Copy], timeout: float) -> None:
             continue
         while True:
             try:
-                chunk = os.read(c.fd, 1 << 20)
+                chunk = os.read(c.fd, READ_CHUNK_BYTES)
             except BlockingIOError:
                 break
-            if not chunk:
-                c.done = True
-                os.close(c.fd)
-                try:
-                    doc = json.loads(c.buffer)
-                except (json.JSONDecodeError, UnicodeDecodeError):
-                    doc = None
-                if isinstance(doc, dict) and "error" in doc:
-                    log.warning("parallel search %d failed: %s", c.index, doc["error"])
-                    doc = None
+            if chunk:
+                c.buffer += chunk
+                continue
+            c.done = True
+            os.close(c.fd)
+            try:
+                doc = json.loads(c.buffer)
+            except (json.JSONDecodeError, UnicodeDecodeError):
+                doc = None
+            if not isinstance(doc, dict) or "error" in doc or "found" not in doc:
+                c.error = str(doc["error"]) if isinstance(doc, dict) and "error" in doc \
+                    else "it exited without a result"
+            else:
                 c.result = doc
-                break
-            c.buffer += chunk
+            c.buffer = bytearray()
+            break
 
 
 def _stop(copies: list[_Copy]) -> None:
-    """Stop every copy still running and reap them all."""
+    """Stop every copy still running (SIGTERM, then SIGKILL after :data:`STOP_WAIT_S`), reap
+    them all and close their pipes."""
     for c in copies:
         with contextlib.suppress(ProcessLookupError):
             os.kill(c.pid, signal.SIGTERM)
@@ -239,9 +277,10 @@ def _stop(copies: list[_Copy]) -> None:
             if time.perf_counter() > limit:
                 with contextlib.suppress(ProcessLookupError):
                     os.kill(c.pid, signal.SIGKILL)
-                os.waitpid(c.pid, 0)
+                with contextlib.suppress(ChildProcessError):
+                    os.waitpid(c.pid, 0)
                 break
-            time.sleep(0.01)
+            time.sleep(REAP_POLL_S)
         if not c.done:
             c.done = True
             with contextlib.suppress(OSError):

@@ -224,9 +224,6 @@ class StancePlanner(TransitionSampling):
         self._stuck: dict[tuple[str, int], int] = {}  # (laggard, hold) -> expansions stuck
         self._holds = np.array([h.position for h in self.terrain.holds])
         self._deadline = time.perf_counter() + self.settings.time_limit
-        self._stop: Callable[[], bool] | None = None
-        """Asked once per iteration of the search loop: stop now (a raced search,
-        :mod:`planner.racing`, found a plan)."""
 
     # ------------------------------------------------------------------ per-stance objects
     def kinematics(self, contacts: Contacts) -> StanceKinematics:
@@ -672,9 +669,6 @@ class StancePlanner(TransitionSampling):
         self._stuck.clear()
         best = start
         while time.perf_counter() < deadline:
-            if self._stop is not None and self._stop():
-                return self._result(None, started, "stopped: a parallel search found a plan",
-                                    best)
             if not frontier:
                 # Every transition sampled so far failed: restart from the start with fresh
                 # samples (sampling is random, so a new round may succeed).

@@ -184,6 +184,9 @@ def _positive(value: Any, key: str, path: str) -> float:
     return float(value)
 
 
+_POSITIVE_INT_SETTINGS = {"searches"}
+"""Whole-number settings that must be at least 1 (the others may be 0)."""
+
 _NONNEGATIVE_SETTINGS = {"margin"}
 """Float settings for which 0 is meaningful (no equilibrium margin); the others must be > 0."""
 
@@ -198,7 +201,8 @@ def _setting_values(name: str, value: Any, default: Any, path: str) -> tuple[Any
         if kind is bool:
             ok = isinstance(v, bool)
         elif kind is int:
-            ok = isinstance(v, int) and not isinstance(v, bool) and v >= 0
+            ok = isinstance(v, int) and not isinstance(v, bool) \
+                and v >= (1 if name in _POSITIVE_INT_SETTINGS else 0)
         elif kind is float:
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) \
                 and (v > 0 or (floor_ok and v == 0))
@@ -206,8 +210,10 @@ def _setting_values(name: str, value: Any, default: Any, path: str) -> tuple[Any
         else:  # pragma: no cover - every PlannerSettings field is bool, int or float
             ok = isinstance(v, kind)
         if not ok:
-            raise BatchError(f"expects {kind.__name__} values"
-                             f"{(' (≥ 0)' if floor_ok else ' (positive)') if kind is float else ''}"
+            bound = ((' (≥ 0)' if floor_ok else ' (positive)') if kind is float
+                     else (' (≥ 1)' if name in _POSITIVE_INT_SETTINGS else ' (≥ 0)')
+                     if kind is int else '')
+            raise BatchError(f"expects {kind.__name__} values{bound}"
                              f", not {v!r}",
                              path=path, key=key)
         out.append(v)

@@ -131,7 +131,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     race = s.get("race")
     if race is not None and race["winner"] is not None:
         print(f"race: search {race['winner']} of {race['searches']} won "
-              f"(seed {race['winner_seed']}; replay it alone with --seed {race['winner_seed']})")
+              f"(seed {race['winner_seed']})")
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")

@@ -433,6 +433,16 @@ def test_a_zero_margin_is_a_setting_but_a_negative_one_is_not(tmp_path):
         load_batch(_batch(tmp_path, MINIMAL + "[settings]\nresolution = 0.0\n"))
 
 
+def test_searches_is_a_whole_number_of_at_least_one(tmp_path):
+    tasks = load_batch(_batch(tmp_path, MINIMAL + "[settings]\nsearches = [1, 2]\n")).tasks()
+    assert sorted({t.settings["searches"] for t in tasks}) == [1, 2]
+    for bad in ("0", "1.5", "true"):
+        with pytest.raises(BatchError, match=r"settings\.searches: expects int values \(≥ 1\)"):
+            load_batch(_batch(tmp_path, MINIMAL + f"[settings]\nsearches = {bad}\n"))
+    with pytest.raises(BatchError, match=r"settings\.random_samples: expects int values \(≥ 0\)"):
+        load_batch(_batch(tmp_path, MINIMAL + "[settings]\nrandom_samples = -1\n"))
+
+
 def test_plan_quality_is_stance_changes_per_metre_of_hold_progress():
     from experiments.batch.report import hold_progress
 

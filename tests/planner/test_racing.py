@@ -14,16 +14,23 @@ import numpy as np
 import pytest
 
 from experiments.cli import main
-from planner import PlannerError, PlannerSettings, StancePlanner, verify_plan
+from planner import (
+    PlannerError,
+    PlannerSettings,
+    RaceError,
+    StancePlanner,
+    racing,
+    verify_plan,
+)
 from planner.racing import racer_seed
 from robots import find_start_configuration, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _children(pid: int) -> list[int]:
-    """Live (not zombie) processes whose parent is ``pid``."""
-    out = []
+def _children(pid: int) -> set[int]:
+    """Processes whose parent is ``pid``, zombies (exited, not reaped) included."""
+    out = set()
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
@@ -31,9 +38,18 @@ def _children(pid: int) -> list[int]:
             fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
         except OSError:
             continue
-        if int(fields[1]) == pid and fields[0] != "Z":
-            out.append(int(entry.name))
+        if int(fields[1]) == pid:
+            out.add(int(entry.name))
     return out
+
+
+@pytest.fixture
+def no_copies_left():
+    """The test leaves no child process of this one behind, running or unreaped (other
+    tests' servers, started before, are left alone)."""
+    before = _children(os.getpid())
+    yield
+    assert _children(os.getpid()) <= before
 
 
 @pytest.fixture(scope="module")
@@ -51,71 +67,116 @@ def test_racer_seeds_are_the_seed_then_independent_nonzero_streams():
     assert racer_seed(8, 1) not in seeds and racer_seed(-7, 1) != racer_seed(7, 1)
 
 
-def test_a_race_returns_a_verified_plan_and_leaves_no_process_behind(slope):
+def test_a_race_returns_a_verified_plan_and_leaves_no_process_behind(slope, no_copies_left):
     sc, q0 = slope
     result = StancePlanner(sc, PlannerSettings(time_limit=60, seed=1, searches=2)).solve(q0)
     assert result.found, result.message
     race = result.stats["race"]
     assert race["searches"] == 2 and race["seeds"] == [1, racer_seed(1, 1)]
     assert race["winner"] in (0, 1) and race["winner_seed"] == race["seeds"][race["winner"]]
-    assert result.plan.stats["race"] == race
-    assert race["failed_copies"] == []  # the loser was stopped, not failed
+    assert result.stats["seed"] == race["winner_seed"]  # the winner's own statistics
+    assert result.plan.stats["race"] == race and race["failed"] == []
     assert np.allclose(result.plan.steps[0].path[0], q0)  # every search starts where asked
     assert verify_plan(result.plan).ok
-    assert _children(os.getpid()) == []
 
 
-class _ParentWaits(StancePlanner):
-    """The search in the process that started the race only waits for a copy's plan, so
-    that a copy wins (the copies search as usual)."""
+class _Scripted(StancePlanner):
+    """A planner whose searches do what the test says, per search index (the seed tells
+    them apart: search 0 keeps the planner's seed)."""
+
+    first_seed: int
+    behaviour: dict[int, str]
 
     def _search(self, q_start, started):
-        if os.getpid() == self.origin:
-            while not self._stop():
+        index = next(i for i in range(8) if racer_seed(self.first_seed, i) == self.settings.seed)
+        what = self.behaviour.get(index, "search")
+        if what == "wait":  # until the deadline: another search must win
+            while time.perf_counter() < self._deadline:
                 time.sleep(0.01)
-            return self._result(None, started, "stopped")
+            return self._result(None, started, "waited")
+        if what == "raise":
+            raise RuntimeError("this search fails")
+        if what == "exit":
+            os._exit(7)  # dies without a word
+        if what == "hang":  # ignores SIGTERM and never ends: only SIGKILL stops it
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            while True:
+                time.sleep(1)
         return super()._search(q_start, started)
 
 
-def test_a_copys_plan_comes_back_whole_and_verifies(slope):
+def _scripted(sc, behaviour, **settings):
+    planner = _Scripted(sc, PlannerSettings(seed=3, **settings))
+    planner.first_seed, planner.behaviour = 3, behaviour
+    return planner
+
+
+def test_a_copys_plan_comes_back_whole_and_verifies(slope, no_copies_left):
     sc, q0 = slope
-    planner = _ParentWaits(sc, PlannerSettings(time_limit=60, seed=3, searches=2))
-    planner.origin = os.getpid()
-    result = planner.solve(q0)
+    result = _scripted(sc, {0: "wait"}, time_limit=60, searches=2).solve(q0)
     assert result.found
     race = result.stats["race"]
     assert race["winner"] == 1 and race["winner_seed"] == racer_seed(3, 1)
-    assert result.stats["seed"] == racer_seed(3, 1)  # the winner's own statistics
+    assert race["stopped"] == [0] and race["failed"] == []
+    assert result.stats["seed"] == racer_seed(3, 1)
     assert result.stats["search"]["nodes_expanded"] >= 1
     assert np.allclose(result.plan.steps[0].path[0], q0)
     assert verify_plan(result.plan).ok
-    assert _children(os.getpid()) == []
 
 
-class _CopiesFail(StancePlanner):
-    def _search(self, q_start, started):
-        if os.getpid() != self.origin:
-            raise RuntimeError("this copy fails")
-        return super()._search(q_start, started)
-
-
-def test_a_failing_copy_does_not_stop_the_race(slope):
+@pytest.mark.parametrize("how", ["raise", "exit"])
+def test_a_failing_search_does_not_stop_the_race(slope, no_copies_left, how):
     sc, q0 = slope
-    planner = _CopiesFail(sc, PlannerSettings(time_limit=60, seed=1, searches=3))
-    planner.origin = os.getpid()
-    result = planner.solve(q0)
-    assert result.found and result.stats["race"]["winner"] == 0
-    assert result.stats["race"]["failed_copies"] == [1, 2]
+    result = _scripted(sc, {1: how}, time_limit=60, searches=3).solve(q0)
+    assert result.found
+    race = result.stats["race"]
+    assert race["failed"] == [1] and race["winner"] in (0, 2)
 
 
-def test_a_race_without_a_plan_ends_at_its_time_limit(slope):
+def test_every_search_failing_is_a_race_error(slope, no_copies_left):
+    sc, q0 = slope
+    with pytest.raises(RaceError, match="this search fails"):
+        _scripted(sc, {0: "raise", 1: "raise"}, time_limit=60, searches=2).solve(q0)
+
+
+def test_a_search_that_will_not_stop_is_killed(slope, no_copies_left, monkeypatch):
+    """A copy that ignores SIGTERM and never reports: the race ends its grace period after
+    the deadline, and the copy is killed (SIGKILL) and reaped."""
+    monkeypatch.setattr(racing, "RESULT_GRACE_S", 0.5)
+    monkeypatch.setattr(racing, "STOP_WAIT_S", 0.3)
+    sc, q0 = slope
+    t0 = time.perf_counter()
+    result = _scripted(sc, {0: "hang", 1: "wait"}, time_limit=1.0, searches=2).solve(q0)
+    assert time.perf_counter() - t0 < 20  # bounded: time limit + grace + stop, not forever
+    race = result.stats["race"]
+    assert not result.found and race["winner"] is None and race["stopped"] == [0]
+    assert result.message == "waited"  # search 1's result: search 0 has none
+
+
+def test_a_race_without_a_plan_ends_at_its_time_limit(slope, no_copies_left):
     sc, q0 = slope
     planner = StancePlanner(sc, PlannerSettings(time_limit=2.0, seed=1, searches=2))
     planner._sample = lambda *args, **kwargs: None  # every transition fails, in every copy
     result = planner.solve(q0)
     assert not result.found and result.stats["race"]["winner"] is None
-    assert result.stats["race"]["failed_copies"] == []  # the copy reported, empty-handed
-    assert _children(os.getpid()) == []
+    assert result.stats["race"]["failed"] == [] and result.stats["race"]["stopped"] == []
+    assert result.stats["seed"] == 1  # search 0's result
+
+
+def test_an_interrupted_race_stops_its_copies(slope, no_copies_left, monkeypatch):
+    """Ctrl-C while the race waits: the interrupt propagates, every copy is stopped and
+    reaped first."""
+    sc, q0 = slope
+    calls = []
+
+    def interrupted(copies, timeout):
+        calls.append(len(copies))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(racing, "_read", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        _scripted(sc, {0: "wait", 1: "wait"}, time_limit=60, searches=2).solve(q0)
+    assert calls == [2]
 
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True])
@@ -140,19 +201,14 @@ def test_copies_die_with_the_process_that_forked_them(tmp_path):
     """A race's process killed outright (SIGKILL: no clean-up runs) takes its copies with it."""
     script = tmp_path / "race.py"
     script.write_text(textwrap.dedent("""
-        import os, sys, time
+        import time
         from planner import PlannerSettings, StancePlanner
         from robots import load_scenario
 
         class Stalls(StancePlanner):
             def _search(self, q_start, started):
-                if os.getpid() != ORIGIN:
-                    time.sleep(120)  # a copy that would outlive its parent
-                while True:
-                    time.sleep(0.05)
-                    self._stop()
+                time.sleep(120)  # copies that would outlive their parent
 
-        ORIGIN = os.getpid()
         planner = Stalls(load_scenario("hyq-slope"),
                          PlannerSettings(time_limit=120, seed=1, searches=2))
         planner.progress = lambda m: (print(m, flush=True))
@@ -162,20 +218,23 @@ def test_copies_die_with_the_process_that_forked_them(tmp_path):
     proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
                             env=env)
     try:
-        line = proc.stdout.readline()
+        line = proc.stdout.readline()  # printed once both copies are forked
         assert line.startswith("race: 2 searches"), line
-        deadline = time.monotonic() + 30
-        while not (copies := _children(proc.pid)) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert len(copies) == 1
+        copies = _children(proc.pid)
+        assert len(copies) == 2
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
+
+        def alive(pid: int) -> bool:  # neither gone nor a zombie awaiting its new parent
+            try:
+                return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+            except OSError:
+                return False
+
         deadline = time.monotonic() + 30
-        while Path(f"/proc/{copies[0]}").exists() and time.monotonic() < deadline:
+        while any(alive(p) for p in copies) and time.monotonic() < deadline:
             time.sleep(0.05)
-        # Reparented to init (or a subreaper) and killed: gone, or a zombie awaiting reaping.
-        stat = Path(f"/proc/{copies[0]}/stat")
-        assert not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
+        assert not any(alive(p) for p in copies)
     finally:
         if proc.poll() is None:
             proc.kill()
