@@ -213,15 +213,22 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"not JSON: {type(value).__name__}")
 
 
-def _die_with_parent(parent: int) -> None:
-    """SIGKILL this copy when the thread that forked it exits (Linux); exit now if the
-    process that forked it already has."""
+def die_with_parent_thread() -> None:
+    """Ask the kernel for SIGKILL when the thread that started this process exits
+    (``PR_SET_PDEATHSIG``; Linux only, a no-op elsewhere). Used by race copies and by batch
+    task processes (:mod:`experiments.batch.isolated`)."""
     try:
         import ctypes
 
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
     except (OSError, AttributeError):  # pragma: no cover - not Linux
         pass
+
+
+def _die_with_parent(parent: int) -> None:
+    """SIGKILL this copy when the thread that forked it exits; exit now if the process that
+    forked it already has (it died before the request took effect)."""
+    die_with_parent_thread()
     if os.getppid() != parent:
         os._exit(0)
 

@@ -179,18 +179,6 @@ def run_on_worker(data: dict[str, Any], timeout: float, tag: str | None = None
     return row
 
 
-def _die_with_parent() -> None:
-    """Ask the kernel for SIGKILL when the thread that started us ends (it waits on us for
-    our whole life, so: when the batch or worker process dies); Linux only."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
-        pass
-
-
 def _watch_parent(parent: int) -> None:
     def watch() -> None:
         while True:
@@ -203,9 +191,13 @@ def _watch_parent(parent: int) -> None:
 
 def main(argv: list[str]) -> int:
     """Child entry point: ``TASK.json RESULT.json``."""
+    from planner.racing import die_with_parent_thread
+
     from .task import run_task
 
-    _die_with_parent()
+    # SIGKILL when the thread that started us ends (it waits on us for our whole life, so:
+    # when the batch or worker process dies).
+    die_with_parent_thread()
     _watch_parent(int(os.environ.get("STANCEPLAN_PARENT_PID", os.getppid())))
     task_file, result_file = (Path(a) for a in argv)
     row = run_task(json.loads(task_file.read_text()))
