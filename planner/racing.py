@@ -13,7 +13,10 @@ configuration once (with the given seed), then fork k copies of the planner (``o
 the robot, the terrain and the collision checker are shared copy-on-write, nothing is rebuilt
 or re-imported) and wait for them, using no CPU itself. Search 0 keeps the seed (and the
 planner's progress messages), search i runs with :func:`racer_seed` (seed, i); every search
-has the same deadline. The first plan found is returned at once, with its search's
+has the same deadline. The odd-numbered searches also flip the order in which an expansion
+moves the limbs (:func:`racer_settings`): a portfolio of two strategies, since the free
+limbs' placement first is much the faster on some scenarios and much the slower on others
+(``PlannerSettings.free_limbs_first``). The first plan found is returned at once, with its search's
 statistics and a ``race`` record (the searches' seeds, the winner, copies that failed); the
 other searches are stopped. If none finds a plan, search 0's result is returned. A copy sends
 its result back as JSON on a pipe (a plan file's form, :meth:`planner.Plan.to_dict`), never as
@@ -43,7 +46,7 @@ from .exceptions import RaceError
 from .plan import Plan
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .search import PlanResult, StancePlanner
+    from .search import PlannerSettings, PlanResult, StancePlanner
 
 log = logging.getLogger(__name__)
 
@@ -76,6 +79,24 @@ def racer_seed(seed: int, index: int) -> int:
     return int(state[0]) % (2**31 - 2) + 1
 
 
+ALTERNATED: tuple[str, ...] = ("free_limbs_first",)
+"""The strategy switches (``PlannerSettings`` booleans) that the odd-numbered searches of a
+race flip. Side by side, one process per core, seeds 1-10, 60 s, every plan verified
+(docs/NOTES.md, session 20): with free limbs placed last, talos-stairs took 114 s summed
+(median 9.7 s) against 175-236 s (11.9-19.2 s) first; talos-wall-lean took 8.5-60 s a seed
+against 0.4-1.0 s. The faster of the two per seed, as the race takes it: talos-stairs 89-102
+s summed (median 8.2-9.7 s), against 153-172 s (11.3-13.0 s) for the faster of two runs of
+the default order."""
+
+
+def racer_settings(settings: PlannerSettings, index: int) -> PlannerSettings:
+    """The settings of search ``index`` of a race: one search, :func:`racer_seed`'s seed,
+    and for an odd ``index`` each of :data:`ALTERNATED` flipped."""
+    flipped: dict[str, Any] = {name: not getattr(settings, name) for name in ALTERNATED} \
+        if index % 2 else {}
+    return replace(settings, seed=racer_seed(settings.seed, index), searches=1, **flipped)
+
+
 @dataclass
 class _Copy:
     """One forked search: its index and seed, process, the read end of its pipe, the bytes
@@ -103,13 +124,14 @@ def race(planner: StancePlanner, q_start: np.ndarray, searches: int,
     if not hasattr(os, "fork"):  # pragma: no cover - not POSIX
         raise RaceError("parallel searches need os.fork (POSIX)")
     deadline = planner._deadline
-    seeds = [racer_seed(planner.settings.seed, i) for i in range(searches)]
+    settings = [racer_settings(planner.settings, i) for i in range(searches)]
+    seeds = [s.seed for s in settings]
     copies: list[_Copy] = []
     winner: _Copy | None = None
     stopped: list[int] = []
     try:
         for i in range(searches):
-            copies.append(_fork(planner, q_start, i, seeds[i], started))
+            copies.append(_fork(planner, q_start, i, settings[i], started))
         planner.progress(f"race: {searches} searches, seeds {seeds}")
         limit = deadline + RESULT_GRACE_S
         while winner is None and not all(c.done for c in copies):
@@ -132,6 +154,7 @@ def race(planner: StancePlanner, q_start: np.ndarray, searches: int,
             f"search {c.index}: {c.error}" for c in copies))
     record: dict[str, Any] = {
         "searches": searches, "seeds": seeds,
+        "strategies": [{name: getattr(s, name) for name in ALTERNATED} for s in settings],
         "winner": None if winner is None else winner.index,
         "winner_seed": None if winner is None else winner.seed,
         "failed": failed, "stopped": stopped, "wall_s": time.perf_counter() - started}
@@ -154,9 +177,9 @@ def _result(doc: dict[str, Any], index: int, record: dict[str, Any]) -> PlanResu
     return PlanResult(bool(doc["found"]), plan, stats, str(doc["message"]))
 
 
-def _fork(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
-          started: float) -> _Copy:
-    """Fork the copy that runs search ``index`` with ``seed`` and writes its result (a JSON
+def _fork(planner: StancePlanner, q_start: np.ndarray, index: int,
+          settings: PlannerSettings, started: float) -> _Copy:
+    """Fork the copy that runs search ``index`` with ``settings`` and writes its result (a JSON
     document: found, message, stats, plan; or an error) to a pipe, then exits."""
     parent = os.getpid()
     read_fd, write_fd = os.pipe()
@@ -173,7 +196,7 @@ def _fork(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
             _die_with_parent(parent)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            data = json.dumps(_run_copy(planner, q_start, index, seed, started),
+            data = json.dumps(_run_copy(planner, q_start, index, settings, started),
                               default=_plain).encode()
         except BaseException as exn:  # reported to the parent, never raised here
             data = json.dumps({"error": f"{type(exn).__name__}: {exn}"}).encode()
@@ -188,15 +211,15 @@ def _fork(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
         os._exit(status)
     os.close(write_fd)
     os.set_blocking(read_fd, False)
-    return _Copy(index, seed, pid, read_fd)
+    return _Copy(index, settings.seed, pid, read_fd)
 
 
-def _run_copy(planner: StancePlanner, q_start: np.ndarray, index: int, seed: int,
-              started: float) -> dict[str, Any]:
-    """Search ``index`` in the copy: the planner re-seeded (search 0 keeps its progress
-    messages; the others are silent)."""
-    planner.settings = replace(planner.settings, seed=seed, searches=1)
-    planner.rng = np.random.default_rng(seed)
+def _run_copy(planner: StancePlanner, q_start: np.ndarray, index: int,
+              settings: PlannerSettings, started: float) -> dict[str, Any]:
+    """Search ``index`` in the copy with its ``settings`` (:func:`racer_settings`): the
+    planner re-seeded (search 0 keeps its progress messages; the others are silent)."""
+    planner.settings = settings
+    planner.rng = np.random.default_rng(settings.seed)
     if index > 0:
         planner.progress = lambda message: None
     result = planner._search(q_start, started)

@@ -101,6 +101,17 @@ class PlannerSettings:
     """Equilibrium margin (m): the CM's distance from the support region's boundary."""
     torque_limits: bool = False
     """Whether the motors must hold every configuration (joint-torque limits, robots.torques)."""
+    free_limbs_first: bool = True
+    """Whether an expansion places the free limbs before it moves the standing ones
+    (:meth:`StancePlanner._limb_order`); else after them. A placement only adds support, and
+    TALOS leaning on a wall needs its free hand placed at once (talos-wall-lean seeds 1-4:
+    0.5-0.9 s first, 8.5-60 s last); but a hand placed on a stair rail must then come along
+    at every step (it votes, and lags, in :class:`GoalHeuristic`), and the hands on the
+    rail hold the torso back over the rear foot's lift-off (talos-stairs seeds 1-10:
+    summed 175-236 s first in three runs, 114 s last; docs/NOTES.md, session 20). Neither
+    is better everywhere, so a race (:mod:`planner.racing`) runs both. Without free limbs
+    (every limb on a hold at the start, or no hold in a free limb's reach) it changes
+    nothing."""
     searches: int = 1
     """Independent searches raced on the machine's cores, the first plan winning
     (:mod:`planner.racing`); 1 is the plain search. More than the cores free for this task
@@ -454,9 +465,10 @@ class StancePlanner(TransitionSampling):
         return max(lag, key=lag.__getitem__) if lag else None
 
     def _limb_order(self, node: _Node) -> list[str]:
-        """The order in which ``node``'s limbs are moved: free limbs first, then the standing
-        limbs that lag most (the heuristic's ``lags``, when it has them; a limb it has no
-        lag for counts as none), ties at random.
+        """The order in which ``node``'s limbs are moved: free limbs first (last, without
+        ``settings.free_limbs_first``), then the standing limbs that lag most (the
+        heuristic's ``lags``, when it has them; a limb it has no lag for counts as none),
+        ties at random.
 
         At random, the limbs ahead were moved on while the one behind stayed put, until it
         could no longer let go: the CM cannot be brought over the others' region while it
@@ -468,7 +480,8 @@ class StancePlanner(TransitionSampling):
         if getattr(self.heuristic, "lags", None) is None:
             return limbs
         lag = self._lags(node.contacts)
-        return sorted(limbs, key=lambda limb: -np.inf if limb not in node.contacts
+        free = -np.inf if self.settings.free_limbs_first else np.inf
+        return sorted(limbs, key=lambda limb: free if limb not in node.contacts
                       else -lag.get(limb, 0.0))
 
     def _lift_off(self, node: _Node, limb: str) -> np.ndarray | None:

@@ -130,8 +130,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
              f"{s['validity']['torque_failures']}" if args.torque_limits else ""))
     race = s.get("race")
     if race is not None and race["winner"] is not None:
+        order = race["strategies"][race["winner"]]["free_limbs_first"]
         print(f"race: search {race['winner']} of {race['searches']} won "
-              f"(seed {race['winner_seed']})")
+              f"(seed {race['winner_seed']}, free limbs {'first' if order else 'last'})")
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")

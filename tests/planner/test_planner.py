@@ -448,6 +448,14 @@ def test_free_limbs_move_first_then_the_laggards():
     order = tp._limb_order(_Node(dict(talos.start_stance), tp.robot.to_x(tq), 0, None, []))
     free = [limb for limb in tp.robot.limbs if limb not in talos.start_stance]
     assert free and sorted(order[: len(free)]) == sorted(free)
+    # The other strategy (a race's odd-numbered searches): the free limbs after the feet,
+    # which keep their laggard-first order.
+    tp.settings = PlannerSettings(seed=1, free_limbs_first=False)
+    last = tp._limb_order(_Node(dict(talos.start_stance), tp.robot.to_x(tq), 0, None, []))
+    assert sorted(last[-len(free):]) == sorted(free)
+    feet = [limb for limb in last if limb in talos.start_stance]
+    lags = tp._lags(talos.start_stance)
+    assert [lags[f] for f in feet] == sorted((lags[f] for f in feet), reverse=True)
 
 
 def test_once_the_laggard_cannot_let_go_no_limb_moves_further_ahead(monkeypatch):

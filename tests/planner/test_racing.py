@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -22,7 +23,7 @@ from planner import (
     racing,
     verify_plan,
 )
-from planner.racing import racer_seed
+from planner.racing import ALTERNATED, racer_seed, racer_settings
 from robots import find_start_configuration, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -59,6 +60,18 @@ def slope():
     return sc, q0
 
 
+def test_odd_searches_flip_the_strategy_and_every_search_is_one_search():
+    base = PlannerSettings(seed=5, searches=4, time_limit=12.0)
+    raced = [racer_settings(base, i) for i in range(4)]
+    assert [s.seed for s in raced] == [racer_seed(5, i) for i in range(4)]
+    assert [s.free_limbs_first for s in raced] == [True, False, True, False]
+    assert all(s.searches == 1 and s.time_limit == 12.0 for s in raced)
+    # Relative to the caller's choice: the other strategy, whichever that is.
+    other = PlannerSettings(seed=5, free_limbs_first=False)
+    assert [racer_settings(other, i).free_limbs_first for i in range(2)] == [False, True]
+    assert set(ALTERNATED) <= {f.name for f in dataclasses.fields(PlannerSettings)}
+
+
 def test_racer_seeds_are_the_seed_then_independent_nonzero_streams():
     assert racer_seed(7, 0) == 7
     seeds = [racer_seed(7, i) for i in range(1, 50)]
@@ -73,6 +86,7 @@ def test_a_race_returns_a_verified_plan_and_leaves_no_process_behind(slope, no_c
     assert result.found, result.message
     race = result.stats["race"]
     assert race["searches"] == 2 and race["seeds"] == [1, racer_seed(1, 1)]
+    assert race["strategies"] == [{"free_limbs_first": True}, {"free_limbs_first": False}]
     assert race["winner"] in (0, 1) and race["winner_seed"] == race["seeds"][race["winner"]]
     assert result.stats["seed"] == race["winner_seed"]  # the winner's own statistics
     assert result.plan.stats["race"] == race and race["failed"] == []
