@@ -83,10 +83,10 @@ ALTERNATED: tuple[str, ...] = ("free_limbs_first",)
 """The strategy switches (``PlannerSettings`` booleans) that the odd-numbered searches of a
 race flip. Side by side, one process per core, seeds 1-10, 60 s, every plan verified
 (docs/NOTES.md, session 20): with free limbs placed last, talos-stairs took 114 s summed
-(median 9.7 s) against 175-236 s (11.9-19.2 s) first; talos-wall-lean took 8.5-60 s a seed
-against 0.4-1.0 s. The faster of the two per seed, as the race takes it: talos-stairs 89-102
-s summed (median 8.2-9.7 s), against 153-172 s (11.3-13.0 s) for the faster of two runs of
-the default order."""
+(median 9.7 s) against 175-236 s (11.9-19.2 s) first; talos-wall-lean took 8.5-51 s on
+seeds 1-4 (one not found) against 0.4-1.0 s. The faster of the two per seed, as the race
+takes it: talos-stairs 89-102 s summed (median 8.2-9.7 s), against 153-172 s (11.3-13.0 s)
+for the faster of two runs of the default order."""
 
 
 def racer_settings(settings: PlannerSettings, index: int) -> PlannerSettings:

@@ -105,13 +105,12 @@ class PlannerSettings:
     """Whether an expansion places the free limbs before it moves the standing ones
     (:meth:`StancePlanner._limb_order`); else after them. A placement only adds support, and
     TALOS leaning on a wall needs its free hand placed at once (talos-wall-lean seeds 1-4:
-    0.5-0.9 s first, 8.5-60 s last); but a hand placed on a stair rail must then come along
-    at every step (it votes, and lags, in :class:`GoalHeuristic`), and the hands on the
-    rail hold the torso back over the rear foot's lift-off (talos-stairs seeds 1-10:
-    summed 175-236 s first in three runs, 114 s last; docs/NOTES.md, session 20). Neither
-    is better everywhere, so a race (:mod:`planner.racing`) runs both. Without free limbs
-    (every limb on a hold at the start, or no hold in a free limb's reach) it changes
-    nothing."""
+    0.5-0.9 s first; last, 8.5-51 s and one not found); but a hand placed on a stair rail
+    must then come along at every step (it votes, and lags, in :class:`GoalHeuristic`), and
+    the hands on the rail hold the torso back over the rear foot's lift-off (talos-stairs
+    seeds 1-10: summed 175-236 s first in three runs, 114 s last; docs/NOTES.md, session
+    20). Neither is better everywhere, so a race (:mod:`planner.racing`) runs both. Without
+    free limbs (every limb on a hold at the start) it changes nothing."""
     searches: int = 1
     """Independent searches raced on the machine's cores, the first plan winning
     (:mod:`planner.racing`); 1 is the plain search. More than the cores free for this task
