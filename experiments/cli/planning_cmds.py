@@ -130,9 +130,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
              f"{s['validity']['torque_failures']}" if args.torque_limits else ""))
     race = s.get("race")
     if race is not None and race["winner"] is not None:
+        # The limb order differs between the searches only if a limb starts free.
+        free = set(scenario.robot().limbs) - set(scenario.start_stance)
         order = race["strategies"][race["winner"]]["free_limbs_first"]
         print(f"race: search {race['winner']} of {race['searches']} won "
-              f"(seed {race['winner_seed']}, free limbs {'first' if order else 'last'})")
+              f"(seed {race['winner_seed']}"
+              + (f", free limbs {'first' if order else 'last'})" if free else ")"))
     if result.plan is not None and args.out:
         result.plan.save(args.out)
         print(f"plan: {args.out}")
