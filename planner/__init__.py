@@ -20,7 +20,7 @@ from .equilibrium_backends import (
     TestSampleBackend,
     make_backend,
 )
-from .exceptions import PlanFileError, PlannerError, RaceError, UnknownBackend
+from .exceptions import PlanFileError, PlannerError, RaceError, SettingsError, UnknownBackend
 from .heuristic import GoalHeuristic
 from .one_step import OneStepResult, plan_one_step
 from .plan import Plan, PlanStep, configuration_distance
@@ -45,6 +45,7 @@ __all__ = [
     "PolygonBackend",
     "ProjectBackend",
     "RaceError",
+    "SettingsError",
     "SocpBackend",
     "StancePlanner",
     "StanceValidity",

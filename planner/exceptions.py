@@ -15,6 +15,10 @@ class PlanFileError(PlannerError, ValueError):
         super().__init__(f"{path}: {message}" if path else message)
 
 
+class SettingsError(PlannerError, ValueError):
+    """A :class:`planner.PlannerSettings` value is out of its range: names the setting."""
+
+
 class UnknownBackend(PlannerError, KeyError):
     """No equilibrium backend of that name; lists the available ones."""
 

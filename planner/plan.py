@@ -365,9 +365,13 @@ class Plan:
                 path = [np.asarray(q, dtype=float) for q in s["path"]]
                 if not path:
                     raise PlanFileError(f"steps[{i}]: empty path", path=where)
-                for q in path:
-                    if q.ndim != 1 or len(q) != len(path[0]) or not np.all(np.isfinite(q)):
-                        raise PlanFileError(f"steps[{i}]: a configuration is malformed",
+                for k, q in enumerate(path):
+                    what = ("is not a list of numbers" if q.ndim != 1 else
+                            f"has {len(q)} entries, the step's first {len(path[0])}"
+                            if len(q) != len(path[0]) else
+                            "has a non-finite entry" if not np.all(np.isfinite(q)) else "")
+                    if what:
+                        raise PlanFileError(f"steps[{i}].path[{k}]: the configuration {what}",
                                             path=where)
                 steps.append(PlanStep(int(s["stance"]), path))
             resolution = float(data.get("resolution", 0.05))

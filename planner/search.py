@@ -18,6 +18,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import logging
+import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -38,7 +39,7 @@ from robots import (
 )
 
 from .equilibrium_backends import EquilibriumBackend, TestSampleBackend, make_backend
-from .exceptions import PlannerError
+from .exceptions import SettingsError
 from .heuristic import GoalHeuristic, typical_step
 from .one_step import (
     DEFAULT_RESOLUTION,
@@ -69,6 +70,9 @@ progress towards the goal (m, of the stance's holds' centroid) counts with weigh
 typical step a metre further then costs more than the centroid gains (it moves 1/n of the
 limb's advance, n limbs), and within it the holds are ordered by progress alone."""
 
+
+MAX_SEED: int = 2**32 - 1
+"""Largest seed (OMPL's seeds are 32-bit unsigned; 0 asks OMPL to seed from the clock)."""
 
 SPREAD_TOLERANCE: float = 1e-6
 """Growth (m) of a stance's spread (:meth:`StancePlanner._spread`) below which it has not
@@ -115,6 +119,31 @@ class PlannerSettings:
     """Independent searches raced on the machine's cores, the first plan winning
     (:mod:`planner.racing`); 1 is the plain search. More than the cores free for this task
     only slows each of them down."""
+
+    def check(self) -> None:
+        """Raise :class:`planner.SettingsError` naming the first setting out of its range:
+        a seed from 0 to MAX_SEED, positive finite times and resolution, a finite margin
+        ≥ 0, a whole number of searches ≥ 1."""
+        def whole(v: object) -> bool:
+            return isinstance(v, int) and not isinstance(v, bool)
+
+        def number(v: object) -> bool:
+            return isinstance(v, (int, float)) and not isinstance(v, bool) \
+                and math.isfinite(v)
+
+        if not whole(self.seed) or not 0 <= self.seed <= MAX_SEED:
+            raise SettingsError(f"seed must be a whole number from 0 to {MAX_SEED} (OMPL's "
+                                f"seeds are 32-bit), got {self.seed!r}")
+        for name in ("time_limit", "step_time_limit", "resolution"):
+            v = getattr(self, name)
+            if not number(v) or v <= 0:
+                raise SettingsError(f"{name} must be a positive finite number, got {v!r}")
+        if not number(self.margin) or self.margin < 0:
+            raise SettingsError(f"margin must be a finite number >= 0 (m), got "
+                                f"{self.margin!r}")
+        if not whole(self.searches) or self.searches < 1:
+            raise SettingsError(f"searches must be a whole number >= 1, got "
+                                f"{self.searches!r}")
 
 
 @dataclass
@@ -213,6 +242,7 @@ class StancePlanner(TransitionSampling):
                  progress: Callable[[str], None] | None = None):
         self.scenario = scenario
         self.settings = settings or PlannerSettings()
+        self.settings.check()
         self.robot = scenario.robot()
         self.terrain = scenario.terrain
         self.heuristic = heuristic or GoalHeuristic(scenario.goal)
@@ -644,8 +674,7 @@ class StancePlanner(TransitionSampling):
         """Search until the goal is reached or the time limit passes (with
         ``settings.searches`` > 1, that many searches race: :mod:`planner.racing`)."""
         searches = self.settings.searches
-        if isinstance(searches, bool) or not isinstance(searches, int) or searches < 1:
-            raise PlannerError(f"searches must be a whole number >= 1, got {searches!r}")
+        self.settings.check()  # they may have changed since the planner was built
         started = time.perf_counter()
         self._deadline = started + self.settings.time_limit
         if q_start is None:

@@ -203,6 +203,31 @@ class Robot:
             reach[limb] = total
         return reach
 
+    @cached_property
+    def cm_reach(self) -> float:
+        """Upper bound (m) on the distance from the CM to any hold a limb stands on, in any
+        configuration. Along each kinematic chain a joint is at most the sum of the
+        joint-to-joint distances from the base's origin (whatever the joint angles); each
+        body's centre of mass is at most that plus its lever, and so is the CM, their
+        weighted mean; a limb's hold is at most its end frame's bound plus the contact's
+        farthest point and its foot radius. A CM goal farther than this from every hold
+        cannot be reached (:func:`robots.scenario_from_dict` refuses it)."""
+        model = self.model
+        bound = np.zeros(model.njoints)  # joint origin's bound from the free flyer's (joint 1)
+        for j in range(2, model.njoints):
+            bound[j] = bound[model.parents[j]] + float(
+                np.linalg.norm(model.jointPlacements[j].translation))
+        body = max(bound[j] + float(np.linalg.norm(model.inertias[j].lever))
+                   for j in range(1, model.njoints))
+        feature = 0.0
+        for limb, fid in self.limb_frames.items():
+            frame = model.frames[fid]
+            g = self.contact_geometry[limb]
+            extent = float(np.max(np.linalg.norm(g.local_points, axis=1))) + g.radius
+            feature = max(feature, bound[frame.parentJoint]
+                          + float(np.linalg.norm(frame.placement.translation)) + extent)
+        return body + feature
+
     # ------------------------------------------------------------------ coordinates
     def check_q(self, q: np.ndarray) -> np.ndarray:
         """Validate a configuration (size nq, finite)."""

@@ -36,6 +36,7 @@ Format (TOML shown; JSON has the same structure)::
 from __future__ import annotations
 
 import copy
+import difflib
 import fnmatch
 import json
 import math
@@ -56,7 +57,7 @@ from .exceptions import (
     UnknownRobot,
 )
 from .robot import Robot, load
-from .terrain import GENERATORS, Box, Hold, Terrain
+from .terrain import GENERATORS, Box, Hold, Terrain, generator_options
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 """Folder of the shipped scenarios (``NAME.toml``)."""
@@ -174,7 +175,12 @@ def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int
         for i, h in enumerate(terrain.holds):
             if h.name == value:
                 return i
-        raise _fail(f"no hold named {value!r}", path, fld)
+        names = [h.name for h in terrain.holds if h.name]
+        close = difflib.get_close_matches(value, names, n=3, cutoff=0.5)
+        raise _fail(f"no hold named {value!r} (the terrain has {len(terrain.holds)} holds"
+                    + (f", {names[0]} … {names[-1]}" if names else ", none named")
+                    + (f"; closest: {', '.join(close)}" if close else "")
+                    + "; `stanceplan scenario show FILE --holds` lists them)", path, fld)
     if isinstance(value, bool) or not isinstance(value, int):
         raise _fail(f"must be a hold index or name, got {value!r}", path, fld)
     try:
@@ -252,6 +258,10 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
                         f"in the patch of hold {terrain.holds[h].name or h!r}", path,
                         f"start.stance.{limb}")
     goal_raw = _check_keys(data["goal"], _GOAL, "goal", path)
+    if ("limb" in goal_raw or "hold" in goal_raw) and ("cm_min" in goal_raw
+                                                       or "cm_max" in goal_raw):
+        raise _fail("a goal is a limb on a hold ('limb', 'hold') or the CM in a box "
+                    "('cm_min'/'cm_max'), not both", path, "goal")
     if "limb" in goal_raw or "hold" in goal_raw:
         if "limb" not in goal_raw or "hold" not in goal_raw:
             raise _fail("a hold goal needs both 'limb' and 'hold'", path, "goal")
@@ -270,6 +280,12 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
             raise _fail("cm_min must not exceed cm_max", path, "goal")
         goal = Goal(cm_min=(float(lo[0]), float(lo[1]), float(lo[2])),
                     cm_max=(float(hi[0]), float(hi[1]), float(hi[2])))
+        holds = np.array([h.position for h in terrain.holds])
+        gap = float(np.min(np.linalg.norm(holds - np.clip(holds, lo, hi), axis=1)))
+        if gap > robot.cm_reach:
+            raise _fail(f"the CM box is {gap:.2f} m from the nearest hold, and {robot.name}'s "
+                        f"CM is never more than {robot.cm_reach:.2f} m from a hold it stands "
+                        "on (Robot.cm_reach): no stance reaches it", path, "goal")
     else:
         raise _fail("needs 'limb' and 'hold', or 'cm_min'/'cm_max'", path, "goal")
     name = data["name"]
@@ -300,8 +316,17 @@ def _terrain(raw: Any, path: str | None) -> Terrain:
         options = raw.get("options", {})
         if not isinstance(options, dict):
             raise _fail("must be a table", path, "terrain.options")
+        known = generator_options(gen)
+        unknown = [k for k in options if k not in known]
+        if unknown:
+            close = difflib.get_close_matches(unknown[0], list(known), n=1)
+            raise _fail(f"{gen} has no option {unknown[0]!r}"
+                        + (f" (did you mean {close[0]!r}?)" if close else "")
+                        + f"; its options: {', '.join(known)} (`stanceplan scenario "
+                        "generators` lists their defaults)", path,
+                        f"terrain.options.{unknown[0]}")
         try:
-            t = GENERATORS[gen](seed, **options)  # type: ignore[operator]
+            t = GENERATORS[gen](seed, **options)
         except TypeError as exn:
             raise _fail(f"bad generator option: {exn}", path, "terrain.options") from None
         except TerrainError as exn:

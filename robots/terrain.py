@@ -13,6 +13,7 @@ terrain there and is not inside it (``tests/robots/test_terrain.py`` checks it).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -591,7 +592,21 @@ def stepping_stones(seed: int = 0, *, length: float = 2.0, width: float = 0.8,
     return Terrain(tuple(holds), tuple(boxes))
 
 
-GENERATORS = {"climbing_wall": climbing_wall, "rough_slope": rough_slope, "chimney": chimney,
-              "flat_ground": flat_ground, "stairs": stairs,
-              "stepping_stones": stepping_stones}
+GENERATORS: dict[str, Callable[..., Terrain]] = {
+    "climbing_wall": climbing_wall, "rough_slope": rough_slope, "chimney": chimney,
+    "flat_ground": flat_ground, "stairs": stairs, "stepping_stones": stepping_stones}
 """Terrain generators by name (scenario files use these names)."""
+
+
+def generator_options(name: str) -> dict[str, object]:
+    """A terrain generator's options (its keyword arguments) and their defaults, in order."""
+    import inspect
+
+    return {p.name: p.default for p in inspect.signature(GENERATORS[name]).parameters.values()
+            if p.kind is inspect.Parameter.KEYWORD_ONLY}
+
+
+def generator_summary(name: str) -> str:
+    """The first line of a terrain generator's docstring."""
+    doc = GENERATORS[name].__doc__ or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""

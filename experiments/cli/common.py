@@ -77,6 +77,23 @@ def _positive_int(name: str):
     return parse
 
 
+def _seed(name: str):
+    """argparse type: a whole number from 0 to :data:`planner.search.MAX_SEED`."""
+    def parse(text: str) -> int:
+        from planner.search import MAX_SEED
+
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if not 0 <= value <= MAX_SEED:
+            raise argparse.ArgumentTypeError(f"{name} must be from 0 to {MAX_SEED} (OMPL's "
+                                             f"seeds are 32-bit), got {text!r}")
+        return value
+
+    return parse
+
+
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 

@@ -13,6 +13,7 @@ from .common import (
     _nonnegative_float,
     _positive_float,
     _positive_int,
+    _seed,
 )
 
 PLANNER_CHOICES = ("RRTConnect+KPIECE1", "KPIECE1", "RRTConnect", "PRM", "RRT", "BKPIECE1",
@@ -33,7 +34,8 @@ def add_planning_parsers(sub, epilog: str) -> None:
     plan.add_argument("scenario", help="a shipped scenario name or a .toml/.json file")
     plan.add_argument("--time-limit", type=_positive_float("--time-limit"), default=60.0,
                       metavar="S", help="search time limit in seconds (default 60)")
-    plan.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    plan.add_argument("--seed", type=_seed("--seed"), default=0,
+                      help="random seed, 0 to 2**32 - 1 (default 0)")
     plan.add_argument("--searches", type=_positive_int("--searches"), default=1, metavar="N",
                       help="race N independent searches on the machine's cores (forked "
                       "copies with seeds drawn from --seed; the first plan found wins; "
@@ -64,7 +66,8 @@ def add_planning_parsers(sub, epilog: str) -> None:
                       "friction cones with every joint torque within its limit (N·m; the "
                       "robot file's [torque_limits], else the URDF's effort limits); the plan "
                       "records the limits and verify checks them (default off)")
-    plan.add_argument("--quiet", action="store_true", help="no progress lines")
+    plan.add_argument("--quiet", action="store_true",
+                      help="no progress lines: only the result's summary")
 
 
     view = sub.add_parser("view", help="show a scenario or a plan in Meshcat",
@@ -111,17 +114,20 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from robots.torques import joint_torque_limits
 
         limits = joint_torque_limits(scenario.robot())  # missing limits: bad input, before any work
-    print(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
+    say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    say(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
           f"seed {args.seed}, equilibrium {args.equilibrium}"
           + (f", {args.searches} searches racing" if args.searches > 1 else "")
           + (f", torque limits {min(limits.values):g}–{max(limits.values):g} N·m"
-             if args.torque_limits else ""), file=sys.stderr)
+             if args.torque_limits else ""))
     result = StancePlanner(scenario, settings, heuristic=heuristic, progress=progress).solve()
     s = result.stats
     eq = s["equilibrium"]
     search = s["search"]
-    print(f"{'found' if result.found else 'no plan'}: {result.message}; "
-          f"{s.get('stance_changes', s.get('best_stance_changes', 0))} stance changes, "
+    best = s.get("best_stance_changes", 0)
+    changes = (f"{s.get('stance_changes', 0)} stance changes" if result.found else
+               f"nearest the goal after {best} stance change{'' if best == 1 else 's'}")
+    print(f"{'found' if result.found else 'no plan'}: {result.message}; {changes}, "
           f"{search['time_total']:.1f} s; validity checks {s['validity']['checks']}, "
           f"CM queries {eq['queries']}, SOCPs {eq['socps']} ({100 * eq['socp_fraction']:.2f} %), "
           f"transitions tried {search['transitions_tried']}, failed "

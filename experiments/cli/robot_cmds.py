@@ -33,7 +33,22 @@ def add_robot_parsers(sub, epilog: str) -> None:
     show.add_argument("scenario", help="a shipped scenario name or a .toml/.json file")
     show.add_argument("--holds", action="store_true", help="list every hold")
     scen_sub.add_parser("list", help="list the shipped scenarios")
+    scen_sub.add_parser("generators", help="list the terrain generators and their options",
+                        description="List the terrain generators a scenario's [terrain] "
+                        "generator names, each with its options (terrain.options) and their "
+                        "defaults.")
 
+
+
+def _toml(value: object) -> str:
+    """A default value as a TOML literal (a tuple as an array, a bool in lower case)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
 
 
 def _contact_words(geometry) -> str:
@@ -65,9 +80,22 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
 
 def cmd_scenario(args: argparse.Namespace) -> int:
-    """``stanceplan scenario show|list``."""
-    from robots import available_scenarios, find_start_configuration, load_scenario
+    """``stanceplan scenario show|list|generators``."""
+    from robots import (
+        GENERATORS,
+        available_scenarios,
+        find_start_configuration,
+        generator_options,
+        generator_summary,
+        load_scenario,
+    )
 
+    if args.scenario_command == "generators":
+        for name in sorted(GENERATORS):
+            print(f"{name}: {generator_summary(name)}")
+            print("  options: " + ", ".join(f"{k} = {_toml(v)}"
+                                            for k, v in generator_options(name).items()))
+        return 0
     if args.scenario_command == "list":
         for name in available_scenarios():
             sc = load_scenario(name)

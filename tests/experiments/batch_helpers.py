@@ -1,7 +1,9 @@
 """Small, deterministic planning tasks for the batch tests (real planner, real scenarios).
 
 * ``easy``: climber-wall whose goal holds at the start: found, 0 stance changes, verified.
-* ``stuck``: climber-wall whose goal (CM 10 m up) cannot be reached: not found at the limit.
+* ``stuck``: climber-wall whose goal (CM 3.6 m up, above the wall's top holds at 2.94 m but
+  within the robot's loose reach bound, so that the file loads) cannot be reached: not found
+  at the limit.
 * ``broken``: climber-wall whose start stance puts a foot 2 m away: the task raises
   ``NoFeasibleConfiguration``.
 """
@@ -23,7 +25,7 @@ def write_scenarios(folder: Path) -> dict[str, Path]:
     easy = json.loads(json.dumps(base))
     easy["name"], easy["goal"] = "easy", {"cm_min": [-10.0, -10.0, -10.0]}
     stuck = json.loads(json.dumps(base))
-    stuck["name"], stuck["goal"] = "stuck", {"cm_min": [-10.0, -10.0, 10.0]}
+    stuck["name"], stuck["goal"] = "stuck", {"cm_min": [-10.0, -10.0, 3.6]}
     broken = json.loads(json.dumps(base))
     broken["name"] = "broken"
     broken["start"]["stance"]["hl"] = "h11_4"

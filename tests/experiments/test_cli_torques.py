@@ -120,7 +120,7 @@ def test_plan_with_torque_limits_refuses_negative_or_missing_limits(tmp_path, ca
 def test_plan_with_torque_limits_says_what_the_torque_test_did(tmp_path, capsys):
     out_plan = tmp_path / "p.json"
     code, out, err = run(["plan", "climber-wall-torques", "--torque-limits", "--time-limit", "3",
-                          "--seed", "1", "--quiet", "--out", out_plan], capsys)
+                          "--seed", "1", "--out", out_plan], capsys)  # the header: not --quiet
     assert code in (0, 1), err
     limit = max(joint_torque_limits(load_scenario("climber-wall-torques").robot()).values)
     assert f"torque limits {limit:g}–{limit:g} N·m" in err

@@ -127,6 +127,25 @@ def test_malformed_plan_files_are_typed_errors(tmp_path, capsys):
     assert err.startswith("error: ") and err.count("\n") == 1
 
 
+def test_a_malformed_configuration_is_named_with_what_is_wrong(tmp_path, wall):
+    """A configuration shorter than its step's first, or with a NaN, is refused with its step
+    and index, and what is wrong with it."""
+    doc = small_plan(*wall).to_dict()
+    short = json.loads(json.dumps(doc))
+    short["steps"][0]["path"][1] = short["steps"][0]["path"][1][:-2]
+    path = tmp_path / "short.json"
+    path.write_text(json.dumps(short))
+    n = len(doc["steps"][0]["path"][0])
+    with pytest.raises(PlanFileError, match=rf"steps\[0\]\.path\[1\]: .* {n - 2} entries, "
+                                            rf"the step's first {n}"):
+        Plan.load(path)
+    bad = json.loads(json.dumps(doc))
+    bad["steps"][0]["path"][0][3] = None
+    path.write_text(json.dumps(bad))
+    with pytest.raises(PlanFileError, match=r"steps\[0\]\.path\[0\]: .*non-finite"):
+        Plan.load(path)
+
+
 # A stance of anymal-stairs (seed 2, one SOCP per query) and a CM 0.2 mm from its region's
 # edge where Clarabel stops with a NumericalError, fresh solve included (three parallel
 # normals: the feasible forces there have no interior).

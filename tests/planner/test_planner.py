@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from pathlib import Path
 
@@ -114,25 +115,59 @@ def test_a_short_multi_step_plan_is_found_and_verified(wall, tmp_path):
 
 
 def test_an_impossible_goal_ends_with_exit_1_within_its_time_limit(tmp_path, capsys):
+    """A CM goal above the wall's top holds (3.6 m; the highest is at 2.94 m), within the
+    robot's loose reach bound (Robot.cm_reach, 1.02 m) so that the file loads, is searched for
+    until the time limit: exit 1, "no plan". Nine metres up is refused at once (exit 2)."""
     source = Path(load_scenario("climber-wall").source or "")
-    src = source.read_text().replace("cm_min = [-10.0, -10.0, 1.3]",
-                                     "cm_min = [-10.0, -10.0, 9.0]")
-    path = tmp_path / "far.toml"
-    path.write_text(src)
-    code = main(["plan", str(path), "--time-limit", "8", "--quiet"])
-    assert code == 1
-    assert "no plan" in capsys.readouterr().out
+    for z, expected in ((3.6, 1), (9.0, 2)):
+        src = source.read_text().replace("cm_min = [-10.0, -10.0, 1.3]",
+                                         f"cm_min = [-10.0, -10.0, {z}]")
+        path = tmp_path / "far.toml"
+        path.write_text(src)
+        code = main(["plan", str(path), "--time-limit", "8", "--quiet"])
+        assert code == expected
+        out, err = capsys.readouterr()
+        if expected == 1:
+            assert out.startswith("no plan: time limit reached; nearest the goal after")
+        else:
+            assert err.startswith("error: ") and "goal" in err and err.count("\n") == 1
 
 
 @pytest.mark.parametrize("argv", [
     ["plan", "no-such-scenario"], ["plan", "climber-wall", "--equilibrium", "magic"],
     ["plan", "climber-wall", "--time-limit", "-1"], ["plan"],
     ["plan", "climber-wall", "--planner", "Dijkstra"],
+    ["plan", "climber-wall", "--seed", "-1"], ["plan", "climber-wall", "--seed", str(2**32)],
 ])
 def test_bad_plan_arguments_give_one_error_line_and_exit_2(capsys, argv):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("field,value", [
+    ("seed", -1), ("seed", 2**32), ("seed", 1.5), ("time_limit", 0.0),
+    ("time_limit", math.nan), ("resolution", -0.1), ("step_time_limit", math.inf),
+    ("margin", -0.01), ("searches", 0), ("searches", True),
+])
+def test_settings_out_of_range_are_a_typed_error_naming_the_setting(field, value):
+    """Out of range, a setting raises SettingsError (a PlannerError and a ValueError) before
+    any work: when the planner is built, and again when it solves."""
+    from planner import SettingsError
+
+    with pytest.raises(SettingsError, match=field):
+        PlannerSettings(**{field: value}).check()
+    with pytest.raises(SettingsError, match=field):
+        StancePlanner(load_scenario("hyq-slope"), PlannerSettings(**{field: value}))
+    PlannerSettings(seed=0).check()
+    PlannerSettings(seed=2**32 - 1, margin=0.0).check()
+
+
+def test_quiet_prints_only_the_summary(capsys):
+    """With --quiet, nothing goes to standard error and the result is one line."""
+    assert main(["plan", "hyq-slope", "--seed", "1", "--time-limit", "30", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and out.startswith("found: goal reached;") and out.count("\n") == 1
 
 
 class _Enough(Exception):

@@ -21,6 +21,7 @@ from robots import (
     available_scenarios,
     find_start_configuration,
     flat_ground,
+    generator_options,
     load,
     load_scenario,
 )
@@ -128,6 +129,11 @@ cm_min = [0.5, -1.0, -1.0]
     (GOOD.replace("[goal]", '[limb_holds]\nfl = ["zz*"]\n[goal]'), "limb_holds.fl"),
     (GOOD.replace("[goal]", "[limb_holds]\nfl = []\n[goal]"), "limb_holds.fl"),
     (GOOD.replace("[goal]", "[limb_holds]\nfl = [1, 2]\n[goal]"), "start.stance.fl"),
+    (GOOD.replace("cm_min = [0.5, -1.0, -1.0]", 'limb = "fl"\nhold = 3\ncm_min = [0, 0, 0]'),
+     "goal"),
+    (GOOD.replace("cm_min = [0.5, -1.0, -1.0]", "cm_min = [50.0, -1.0, -1.0]"), "goal"),
+    (GOOD.replace('generator = "flat_ground"', 'generator = "flat_ground"\n'
+                  'options = { spacng = 0.1 }'), "terrain.options.spacng"),
 ])
 def test_a_scenario_typo_names_the_field_and_the_file(tmp_path, text, field):
     path = write(tmp_path, text)
@@ -135,6 +141,64 @@ def test_a_scenario_typo_names_the_field_and_the_file(tmp_path, text, field):
         load_scenario(path)
     assert info.value.field == field
     assert str(path) in str(info.value) and field in str(info.value)
+
+
+def test_a_typo_is_met_with_what_exists(tmp_path):
+    """An unknown generator option suggests the nearest one and lists them all; an unknown
+    hold name gives the holds' count, their first and last names and the nearest ones."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, GOOD.replace(
+            'generator = "flat_ground"', 'generator = "flat_ground"\noptions = { spacng = 0.1 }')))
+    message = str(info.value)
+    assert "did you mean 'spacing'?" in message
+    assert all(k in message for k in generator_options("flat_ground"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, GOOD.replace("stance = { fl = 0 }",
+                                                   'stance = { fl = "g1_99" }')))
+    holds = flat_ground(0).holds
+    message = str(info.value)
+    assert f"{len(holds)} holds" in message and holds[0].name in message
+    assert "closest: g1_" in message
+
+
+def test_a_cm_goal_out_of_every_stance_s_reach_is_refused(tmp_path):
+    """The goal box's distance from the nearest hold against Robot.cm_reach: a box just
+    within it loads, one just beyond it does not."""
+    robot = load("climber")
+    edge = max(h.position[0] for h in flat_ground(0).holds)
+    near = edge + 0.9 * robot.cm_reach
+    far = edge + 1.1 * robot.cm_reach
+    load_scenario(write(tmp_path, GOOD.replace("cm_min = [0.5, -1.0, -1.0]",
+                                               f"cm_min = [{near}, -1.0, -1.0]")))
+    with pytest.raises(ScenarioError, match="never more than") as info:
+        load_scenario(write(tmp_path, GOOD.replace("cm_min = [0.5, -1.0, -1.0]",
+                                                   f"cm_min = [{far}, -1.0, -1.0]")))
+    assert info.value.field == "goal"
+
+
+@pytest.mark.parametrize("name", ["climber", "hyq", "talos", "g1"])
+def test_cm_reach_bounds_the_cm_s_distance_from_every_contact(name):
+    """At random joint angles (limits ignored: the bound holds for any), the CM's distance
+    from each limb's farthest contact point (a sole's corners, a foot sphere's surface) never
+    exceeds Robot.cm_reach; the largest seen is a sizeable part of it (not a vacuous bound)."""
+    import pinocchio as pin
+
+    robot = load(name)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(200):
+        q = pin.integrate(robot.model, pin.neutral(robot.model),
+                          rng.uniform(-np.pi, np.pi, robot.model.nv))
+        com = pin.centerOfMass(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        for limb, fid in robot.limb_frames.items():
+            g = robot.contact_geometry[limb]
+            M = robot.data.oMf[fid]
+            pts = g.local_points @ M.rotation.T + M.translation
+            far = float(np.max(np.linalg.norm(pts - com, axis=1))) + g.radius
+            worst = max(worst, far)
+    assert worst <= robot.cm_reach
+    assert worst > 0.3 * robot.cm_reach
 
 
 def test_malformed_and_missing_scenario_files(tmp_path):
