@@ -201,6 +201,20 @@ def test_cm_reach_bounds_the_cm_s_distance_from_every_contact(name):
     assert worst > 0.3 * robot.cm_reach
 
 
+def test_command_line_lists_the_generators_with_every_option(capsys):
+    """``scenario generators``: every generator, its docstring's first line, each of its
+    options with its default as TOML (arrays for tuples, lower-case booleans)."""
+    from robots import GENERATORS, generator_summary
+
+    assert main(["scenario", "generators"]) == 0
+    out = capsys.readouterr().out
+    for name in GENERATORS:
+        assert f"{name}: {generator_summary(name)}" in out
+        for option in generator_options(name):
+            assert f"{option} = " in out
+    assert "friction = [0.7, 0.9]" in out and "handrail = true" in out
+
+
 def test_malformed_and_missing_scenario_files(tmp_path):
     with pytest.raises(ScenarioError, match="malformed"):
         load_scenario(write(tmp_path, "name = [", "bad.toml"))
