@@ -67,7 +67,7 @@ def add_planning_parsers(sub, epilog: str) -> None:
                       "robot file's [torque_limits], else the URDF's effort limits); the plan "
                       "records the limits and verify checks them (default off)")
     plan.add_argument("--quiet", action="store_true",
-                      help="no progress lines: only the result's summary")
+                      help="no progress lines or header: only the result")
 
 
     view = sub.add_parser("view", help="show a scenario or a plan in Meshcat",
