@@ -71,8 +71,7 @@ PR_SET_PDEATHSIG: int = 1
 def racer_seed(seed: int, index: int) -> int:
     """The seed of search ``index`` of a race started with ``seed``: ``seed`` itself for
     search 0, else a 31-bit seed drawn from ``SeedSequence([|seed|, seed < 0, index])``
-    (independent streams, not neighbouring seeds; never 0, which OMPL reads as "seed from
-    the clock")."""
+    (independent streams, not neighbouring seeds; never 0, which OMPL replaces by 1)."""
     if index == 0:
         return int(seed)
     state = np.random.SeedSequence([abs(int(seed)), int(seed) < 0, index]).generate_state(1)

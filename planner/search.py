@@ -19,6 +19,7 @@ import heapq
 import itertools
 import logging
 import math
+import numbers
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -44,6 +45,7 @@ from .heuristic import GoalHeuristic, typical_step
 from .one_step import (
     DEFAULT_RESOLUTION,
     FIRST_PLANNER_SHARE,
+    PLANNERS,
     PORTFOLIO,
     plan_one_step,
     seed_ompl,
@@ -72,7 +74,8 @@ limb's advance, n limbs), and within it the holds are ordered by progress alone.
 
 
 MAX_SEED: int = 2**32 - 1
-"""Largest seed (OMPL's seeds are 32-bit unsigned; 0 asks OMPL to seed from the clock)."""
+"""Largest seed (OMPL's seeds are 32-bit unsigned; OMPL replaces a seed of 0 by 1, with a
+warning, so seeds 0 and 1 share OMPL's stream and differ only in NumPy's)."""
 
 SPREAD_TOLERANCE: float = 1e-6
 """Growth (m) of a stance's spread (:meth:`StancePlanner._spread`) below which it has not
@@ -122,28 +125,39 @@ class PlannerSettings:
 
     def check(self) -> None:
         """Raise :class:`planner.SettingsError` naming the first setting out of its range:
-        a seed from 0 to MAX_SEED, positive finite times and resolution, a finite margin
-        ≥ 0, a whole number of searches ≥ 1."""
+        a seed from 0 to MAX_SEED; positive finite times and resolution; a finite margin
+        ≥ 0; whole numbers ≥ 0 (searches ≥ 1); booleans; a one-step planner of
+        :data:`planner.one_step.PLANNERS` (the equilibrium backend is checked when it is
+        made: :class:`planner.UnknownBackend`). NumPy numbers count as numbers."""
         def whole(v: object) -> bool:
-            return isinstance(v, int) and not isinstance(v, bool)
+            return isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
 
-        def number(v: object) -> bool:
-            return isinstance(v, (int, float)) and not isinstance(v, bool) \
-                and math.isfinite(v)
+        def finite(v: object) -> bool:
+            return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) \
+                and math.isfinite(float(v))
 
-        if not whole(self.seed) or not 0 <= self.seed <= MAX_SEED:
+        if not whole(self.seed) or not 0 <= int(self.seed) <= MAX_SEED:
             raise SettingsError(f"seed must be a whole number from 0 to {MAX_SEED} (OMPL's "
                                 f"seeds are 32-bit), got {self.seed!r}")
         for name in ("time_limit", "step_time_limit", "resolution"):
             v = getattr(self, name)
-            if not number(v) or v <= 0:
+            if not finite(v) or v <= 0:
                 raise SettingsError(f"{name} must be a positive finite number, got {v!r}")
-        if not number(self.margin) or self.margin < 0:
+        if not finite(self.margin) or self.margin < 0:
             raise SettingsError(f"margin must be a finite number >= 0 (m), got "
                                 f"{self.margin!r}")
-        if not whole(self.searches) or self.searches < 1:
-            raise SettingsError(f"searches must be a whole number >= 1, got "
-                                f"{self.searches!r}")
+        for name in ("holds_per_limb", "transition_samples", "random_samples",
+                     "max_contacts_removed_to", "searches"):
+            v, least = getattr(self, name), 1 if name == "searches" else 0
+            if not whole(v) or v < least:
+                raise SettingsError(f"{name} must be a whole number >= {least}, got {v!r}")
+        for name in ("guided", "torque_limits", "free_limbs_first"):
+            if not isinstance(getattr(self, name), bool):
+                raise SettingsError(f"{name} must be true or false, got "
+                                    f"{getattr(self, name)!r}")
+        if self.planner not in PLANNERS:
+            raise SettingsError(f"unknown one-step planner {self.planner!r}; available: "
+                                f"{', '.join(PLANNERS)}")
 
 
 @dataclass

@@ -28,6 +28,10 @@ from .physical_rules import adjacent_bodies
 
 log = logging.getLogger(__name__)
 
+_PRISMATIC = frozenset({"JointModelPX", "JointModelPY", "JointModelPZ",
+                        "JointModelPrismaticUnaligned"})
+"""Pinocchio's prismatic joint models (by ``shortname()``): they move their child by q."""
+
 
 class Robot:
     """One robot: Pinocchio model and data, collision and visual models, limbs.
@@ -207,18 +211,24 @@ class Robot:
     def cm_reach(self) -> float:
         """Upper bound (m) on the distance from the CM to any hold a limb stands on, in any
         configuration. Along each kinematic chain a joint is at most the sum of the
-        joint-to-joint distances from the base's origin (whatever the joint angles); each
-        body's centre of mass is at most that plus its lever, and so is the CM, their
-        weighted mean; a limb's hold is at most its end frame's bound plus the contact's
-        farthest point and its foot radius. A CM goal farther than this from every hold
-        cannot be reached (:func:`robots.scenario_from_dict` refuses it)."""
+        joint-to-joint distances from the base's origin, whatever the joint angles, plus each
+        prismatic joint's largest travel; each massive body's centre of mass is at most that
+        plus its lever, and so is the CM, their weighted mean; a limb's hold is at most its end
+        frame's bound plus the contact's farthest point and its foot radius. As large as a
+        prismatic joint's limits (infinite if they are). A CM goal farther than this from every
+        hold cannot be reached (:func:`robots.scenario_from_dict` refuses it)."""
         model = self.model
         bound = np.zeros(model.njoints)  # joint origin's bound from the free flyer's (joint 1)
         for j in range(2, model.njoints):
-            bound[j] = bound[model.parents[j]] + float(
+            travel = 0.0
+            if model.joints[j].shortname() in _PRISMATIC:
+                i = model.joints[j].idx_q
+                travel = max(abs(float(model.lowerPositionLimit[i])),
+                             abs(float(model.upperPositionLimit[i])))
+            bound[j] = bound[model.parents[j]] + travel + float(
                 np.linalg.norm(model.jointPlacements[j].translation))
         body = max(bound[j] + float(np.linalg.norm(model.inertias[j].lever))
-                   for j in range(1, model.njoints))
+                   for j in range(1, model.njoints) if model.inertias[j].mass > 0)
         feature = 0.0
         for limb, fid in self.limb_frames.items():
             frame = model.frames[fid]

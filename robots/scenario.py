@@ -62,6 +62,15 @@ from .terrain import GENERATORS, Box, Hold, Terrain, generator_options
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 """Folder of the shipped scenarios (``NAME.toml``)."""
 
+SUGGESTIONS: int = 3
+"""How many of the nearest names an unknown hold name is answered with."""
+
+SIMILARITY: float = 0.5
+"""Least similarity (:class:`difflib.SequenceMatcher` ratio, 0–1) of a suggested name."""
+
+SUGGESTIONS_LISTED_ALL: int = 30
+"""Terrains with at most this many named holds list every name when one is unknown."""
+
 _TOP = {"name", "description", "robot", "terrain", "start", "goal", "limb_holds"}
 _TERRAIN = {"generator", "seed", "options", "holds", "boxes"}
 _HOLD = {"position", "normal", "friction", "max_normal_force", "name", "yaw", "patch"}
@@ -176,11 +185,12 @@ def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int
             if h.name == value:
                 return i
         names = [h.name for h in terrain.holds if h.name]
-        close = difflib.get_close_matches(value, names, n=3, cutoff=0.5)
-        raise _fail(f"no hold named {value!r} (the terrain has {len(terrain.holds)} holds"
-                    + (f", {names[0]} … {names[-1]}" if names else ", none named")
-                    + (f"; closest: {', '.join(close)}" if close else "")
-                    + "; `stanceplan scenario show FILE --holds` lists them)", path, fld)
+        close = difflib.get_close_matches(value, names, n=SUGGESTIONS, cutoff=SIMILARITY)
+        listed = (", ".join(names) if len(names) <= SUGGESTIONS_LISTED_ALL
+                  else f"{names[0]} … {names[-1]}" if names else "none named")
+        raise _fail(f"no hold named {value!r} (the terrain has {len(terrain.holds)} holds: "
+                    f"{listed}" + (f"; closest: {', '.join(close)}" if close else "") + ")",
+                    path, fld)
     if isinstance(value, bool) or not isinstance(value, int):
         raise _fail(f"must be a hold index or name, got {value!r}", path, fld)
     try:
@@ -319,7 +329,7 @@ def _terrain(raw: Any, path: str | None) -> Terrain:
         known = generator_options(gen)
         unknown = [k for k in options if k not in known]
         if unknown:
-            close = difflib.get_close_matches(unknown[0], list(known), n=1)
+            close = difflib.get_close_matches(unknown[0], list(known), n=1, cutoff=SIMILARITY)
             raise _fail(f"{gen} has no option {unknown[0]!r}"
                         + (f" (did you mean {close[0]!r}?)" if close else "")
                         + f"; its options: {', '.join(known)} (`stanceplan scenario "

@@ -12,6 +12,7 @@ terrain there and is not inside it (``tests/robots/test_terrain.py`` checks it).
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -598,15 +599,22 @@ GENERATORS: dict[str, Callable[..., Terrain]] = {
 """Terrain generators by name (scenario files use these names)."""
 
 
-def generator_options(name: str) -> dict[str, object]:
-    """A terrain generator's options (its keyword arguments) and their defaults, in order."""
-    import inspect
+def _generator(name: str) -> Callable[..., Terrain]:
+    try:
+        return GENERATORS[name]
+    except KeyError:
+        raise TerrainError(f"unknown generator {name!r}; available: "
+                           f"{', '.join(sorted(GENERATORS))}") from None
 
-    return {p.name: p.default for p in inspect.signature(GENERATORS[name]).parameters.values()
+
+def generator_options(name: str) -> dict[str, object]:
+    """A terrain generator's options (its keyword arguments) and their defaults, in order
+    (:class:`TerrainError` for an unknown generator)."""
+    return {p.name: p.default for p in inspect.signature(_generator(name)).parameters.values()
             if p.kind is inspect.Parameter.KEYWORD_ONLY}
 
 
 def generator_summary(name: str) -> str:
     """The first line of a terrain generator's docstring."""
-    doc = GENERATORS[name].__doc__ or ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+    doc = (_generator(name).__doc__ or "").strip()
+    return doc.splitlines()[0] if doc else ""

@@ -50,7 +50,8 @@ MAX_TASKS: int = 100_000
 an hour of building a task list)."""
 
 MAX_SEED: int = 2**32 - 1
-"""OMPL's seeds are 32-bit unsigned, and OMPL takes 0 to mean "pick one": seeds are 1…MAX_SEED."""
+"""OMPL's seeds are 32-bit unsigned (``planner.search.MAX_SEED``), and OMPL replaces 0 by 1: a
+batch's seeds are 1…MAX_SEED, so that no two tasks share OMPL's stream."""
 
 QUICK_TIME_LIMIT: float = 5.0
 """Time limit (s) of a ``--quick`` run's tasks."""

@@ -114,20 +114,21 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from robots.torques import joint_torque_limits
 
         limits = joint_torque_limits(scenario.robot())  # missing limits: bad input, before any work
-    say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
-    say(f"planning {scenario.name} ({scenario.robot_name}), time limit {args.time_limit:g} s, "
-          f"seed {args.seed}, equilibrium {args.equilibrium}"
-          + (f", {args.searches} searches racing" if args.searches > 1 else "")
-          + (f", torque limits {min(limits.values):g}–{max(limits.values):g} N·m"
-             if args.torque_limits else ""))
+    if progress is not None:
+        progress(f"planning {scenario.name} ({scenario.robot_name}), time limit "
+                 f"{args.time_limit:g} s, seed {args.seed}, equilibrium {args.equilibrium}"
+                 + (f", {args.searches} searches racing" if args.searches > 1 else "")
+                 + (f", torque limits {min(limits.values):g}–{max(limits.values):g} N·m"
+                    if args.torque_limits else ""))
     result = StancePlanner(scenario, settings, heuristic=heuristic, progress=progress).solve()
     s = result.stats
     eq = s["equilibrium"]
     search = s["search"]
-    best = s.get("best_stance_changes", 0)
-    changes = (f"{s.get('stance_changes', 0)} stance changes" if result.found else
-               f"nearest the goal after {best} stance change{'' if best == 1 else 's'}")
-    print(f"{'found' if result.found else 'no plan'}: {result.message}; {changes}, "
+    best = s.get("best_stance_changes")
+    changes = (f"{s.get('stance_changes', 0)} stance changes, " if result.found else
+               "" if best is None else
+               f"nearest the goal after {best} stance change{'' if best == 1 else 's'}, ")
+    print(f"{'found' if result.found else 'no plan'}: {result.message}; {changes}"
           f"{search['time_total']:.1f} s; validity checks {s['validity']['checks']}, "
           f"CM queries {eq['queries']}, SOCPs {eq['socps']} ({100 * eq['socp_fraction']:.2f} %), "
           f"transitions tried {search['transitions_tried']}, failed "

@@ -148,19 +148,30 @@ def test_bad_plan_arguments_give_one_error_line_and_exit_2(capsys, argv):
 @pytest.mark.parametrize("field,value", [
     ("seed", -1), ("seed", 2**32), ("seed", 1.5), ("time_limit", 0.0),
     ("time_limit", math.nan), ("resolution", -0.1), ("step_time_limit", math.inf),
-    ("margin", -0.01), ("searches", 0), ("searches", True),
+    ("margin", -0.01), ("searches", 0), ("searches", True), ("holds_per_limb", -1),
+    ("transition_samples", 2.0), ("guided", 1), ("planner", "Dijkstra"),
 ])
 def test_settings_out_of_range_are_a_typed_error_naming_the_setting(field, value):
     """Out of range, a setting raises SettingsError (a PlannerError and a ValueError) before
-    any work: when the planner is built, and again when it solves."""
+    any work: when the planner is built, and again when it solves (a setting changed since)."""
     from planner import SettingsError
 
     with pytest.raises(SettingsError, match=field):
         PlannerSettings(**{field: value}).check()
+    sc = load_scenario("hyq-slope")
     with pytest.raises(SettingsError, match=field):
-        StancePlanner(load_scenario("hyq-slope"), PlannerSettings(**{field: value}))
+        StancePlanner(sc, PlannerSettings(**{field: value}))
+    planner = StancePlanner(sc, PlannerSettings(seed=1))
+    setattr(planner.settings, field, value)
+    with pytest.raises(SettingsError, match=field):
+        planner.solve()
+
+
+def test_settings_at_the_ends_of_their_ranges_and_numpy_numbers_pass():
     PlannerSettings(seed=0).check()
-    PlannerSettings(seed=2**32 - 1, margin=0.0).check()
+    PlannerSettings(seed=2**32 - 1, margin=0.0, random_samples=0).check()
+    PlannerSettings(seed=np.int64(3), time_limit=np.float32(5.0), searches=np.int32(2)).check()
+    PlannerSettings(time_limit=60, planner="KPIECE1").check()  # a whole number of seconds
 
 
 def test_quiet_prints_only_the_summary(capsys):

@@ -157,7 +157,7 @@ def test_a_typo_is_met_with_what_exists(tmp_path):
                                                    'stance = { fl = "g1_99" }')))
     holds = flat_ground(0).holds
     message = str(info.value)
-    assert f"{len(holds)} holds" in message and holds[0].name in message
+    assert f"{len(holds)} holds: {holds[0].name} … {holds[-1].name}" in message
     assert "closest: g1_" in message
 
 
@@ -213,6 +213,39 @@ def test_command_line_lists_the_generators_with_every_option(capsys):
         for option in generator_options(name):
             assert f"{option} = " in out
     assert "friction = [0.7, 0.9]" in out and "handrail = true" in out
+
+
+def test_cm_reach_counts_a_prismatic_joint_s_travel(tmp_path):
+    """The climber with its front-left foot on a 0–0.6 m sliding joint: with the joint
+    extended, the CM is farther from that foot than the revolute climber's bound; the bound
+    grows by the travel and still holds; a slide with huge limits makes it as huge."""
+    import pinocchio as pin
+
+    climber = load("climber")
+    urdf = climber.spec.urdf_path().read_text()
+    fixed = '<joint name="fl_foot_joint" type="fixed">'
+    assert fixed in urdf
+    for k, (limit, expected) in enumerate((('lower="0" upper="0.6"', climber.cm_reach + 0.6),
+                                           ('lower="-1e30" upper="1e30"', 1e30))):
+        text = urdf.replace(fixed, '<joint name="fl_foot_joint" type="prismatic">').replace(
+            '<origin xyz="0.2 0 0" rpy="0 0 0"/>\n  </joint>\n  <link name="fl_foot">',
+            f'<origin xyz="0.2 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit {limit} '
+            'effort="50" velocity="1"/>\n  </joint>\n  <link name="fl_foot">', 1)
+        (tmp_path / f"tele{k}.urdf").write_text(text)  # one name each: load() caches
+        (tmp_path / f"tele{k}.toml").write_text(
+            f'name = "tele{k}"\nurdf = "tele{k}.urdf"\n'
+            + "".join(f'[limbs.{n}]\nframe = "{n}_foot"\n' for n in ("fl", "hl", "hr", "fr")))
+        robot = load(str(tmp_path / f"tele{k}.toml"))
+        if expected == 1e30:
+            assert robot.cm_reach >= 1e30
+            continue
+        assert robot.cm_reach == pytest.approx(expected, abs=1e-6)
+        q = pin.neutral(robot.model)
+        q[robot.model.joints[robot.model.getJointId("fl_foot_joint")].idx_q] = 0.6
+        com = pin.centerOfMass(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        far = float(np.linalg.norm(robot.data.oMf[robot.limb_frames["fl"]].translation - com))
+        assert climber.cm_reach < far + robot.contact_geometry["fl"].radius <= robot.cm_reach
 
 
 def test_malformed_and_missing_scenario_files(tmp_path):
