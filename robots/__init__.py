@@ -40,7 +40,14 @@ from .kinematics import (
 from .reachability import candidate_holds, reachable_holds
 from .robot import Robot, available, load
 from .robot_file import load_robot_file
-from .scenario import Goal, Scenario, available_scenarios, load_scenario, scenario_from_dict
+from .scenario import (
+    Goal,
+    Scenario,
+    available_scenarios,
+    load_scenario,
+    load_terrain,
+    scenario_from_dict,
+)
 from .terrain import (
     GENERATORS,
     Box,
@@ -97,6 +104,7 @@ __all__ = [
     "load",
     "load_robot_file",
     "load_scenario",
+    "load_terrain",
     "project_to_manifold",
     "reachable_holds",
     "region_target",

@@ -189,7 +189,9 @@ def _hold_index(value: Any, terrain: Terrain, fld: str, path: str | None) -> int
         listed = (", ".join(names) if len(names) <= SUGGESTIONS_LISTED_ALL
                   else f"{names[0]} … {names[-1]}" if names else "none named")
         raise _fail(f"no hold named {value!r} (the terrain has {len(terrain.holds)} holds: "
-                    f"{listed}" + (f"; closest: {', '.join(close)}" if close else "") + ")",
+                    f"{listed}" + (f"; closest: {', '.join(close)}" if close else "")
+                    + ("" if len(names) <= SUGGESTIONS_LISTED_ALL else
+                       "; `stanceplan scenario show FILE --holds` lists them") + ")",
                     path, fld)
     if isinstance(value, bool) or not isinstance(value, int):
         raise _fail(f"must be a hold index or name, got {value!r}", path, fld)
@@ -391,8 +393,8 @@ def available_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A shipped scenario by name, or a scenario file (``.toml`` or ``.json``)."""
+def _read(name_or_path: str | Path) -> tuple[Any, Path]:
+    """A scenario file's plain data and path (a shipped scenario by name, or a file)."""
     text = str(name_or_path)
     path = Path(text)
     if not path.exists() and (SCENARIO_DIR / f"{text}.toml").exists():
@@ -408,4 +410,19 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = json.loads(raw) if path.suffix.lower() == ".json" else tomllib.loads(raw.decode())
     except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exn:
         raise ScenarioError(f"malformed file: {exn}", path=str(path)) from None
+    return data, path
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name, or a scenario file (``.toml`` or ``.json``)."""
+    data, path = _read(name_or_path)
     return scenario_from_dict(data, str(path))
+
+
+def load_terrain(name_or_path: str | Path) -> Terrain:
+    """Only the terrain of a scenario file (its ``[terrain]`` table), whatever the rest holds:
+    what a user fixing a start stance's or a goal's hold name needs to list the holds."""
+    data, path = _read(name_or_path)
+    if not isinstance(data, dict) or "terrain" not in data:
+        raise _fail("missing field", str(path), "terrain")
+    return _terrain(data["terrain"], str(path))

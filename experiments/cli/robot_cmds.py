@@ -40,6 +40,13 @@ def add_robot_parsers(sub, epilog: str) -> None:
 
 
 
+def _print_holds(terrain) -> None:
+    """One line per hold: index, name, position, normal, friction."""
+    for i, h in enumerate(terrain.holds):
+        print(f"  hold {i} {h.name}: position {np.round(h.position, 3).tolist()}, normal "
+              f"{np.round(h.normal, 3).tolist()}, friction {h.friction:.2f}")
+
+
 def _toml(value: object) -> str:
     """A default value as a TOML literal (a tuple as an array, a bool in lower case)."""
     if isinstance(value, bool):
@@ -88,7 +95,9 @@ def cmd_scenario(args: argparse.Namespace) -> int:
         generator_options,
         generator_summary,
         load_scenario,
+        load_terrain,
     )
+    from robots.exceptions import ScenarioError
 
     if args.scenario_command == "generators":
         for name in sorted(GENERATORS):
@@ -101,7 +110,14 @@ def cmd_scenario(args: argparse.Namespace) -> int:
             sc = load_scenario(name)
             print(f"{name}: {sc.description}")
         return 0
-    sc = load_scenario(args.scenario)
+    try:
+        sc = load_scenario(args.scenario)
+    except ScenarioError as exn:
+        # A bad start stance or goal (a hold's name mistyped, say): with --holds, the terrain's
+        # holds are listed before the error, so that the right name can be picked.
+        if args.holds and not (exn.field or "").startswith("terrain"):
+            _print_holds(load_terrain(args.scenario))
+        raise
     robot = sc.robot()
     print(f"scenario: {sc.name}" + (f" ({sc.source})" if sc.source else ""))
     if sc.description:
@@ -109,9 +125,7 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     print(f"robot: {robot.name} ({robot.mass:.2f} kg, limbs {', '.join(robot.limbs)})")
     print(f"terrain: {len(sc.terrain.holds)} holds, {len(sc.terrain.boxes)} obstacles")
     if args.holds:
-        for i, h in enumerate(sc.terrain.holds):
-            print(f"  hold {i} {h.name}: position {np.round(h.position, 3).tolist()}, normal "
-                  f"{np.round(h.normal, 3).tolist()}, friction {h.friction:.2f}")
+        _print_holds(sc.terrain)
     print("start stance:")
     for limb, hold in sc.start_stance.items():
         h = sc.terrain.holds[hold]

@@ -161,6 +161,18 @@ def test_a_typo_is_met_with_what_exists(tmp_path):
     assert "closest: g1_" in message
 
 
+def test_show_holds_lists_the_holds_of_a_file_whose_stance_names_none(tmp_path, capsys):
+    """``scenario show FILE --holds`` on a file whose start stance names a hold that does not
+    exist: every hold on standard output, then one error line and exit status 2."""
+    path = write(tmp_path, GOOD.replace("stance = { fl = 0 }", 'stance = { fl = "g1_99" }'))
+    assert main(["scenario", "show", str(path), "--holds"]) == 2
+    out, err = capsys.readouterr()
+    holds = flat_ground(0).holds
+    assert out.count("  hold ") == len(holds) and f" {holds[-1].name}: " in out
+    assert err.startswith("error: ") and err.count("\n") == 1 and "g1_99" in err
+    assert "--holds` lists them" in err
+
+
 def test_a_cm_goal_out_of_every_stance_s_reach_is_refused(tmp_path):
     """The goal box's distance from the nearest hold against Robot.cm_reach: a box just
     within it loads, one just beyond it does not."""
