@@ -64,34 +64,30 @@ def _nonnegative_float(name: str):
     return _float_option(name, allow_zero=True)
 
 
-def _positive_int(name: str):
+def _int_option(name: str, *, least: int, most: int | None = None, why: str = ""):
+    """argparse type: a whole number from ``least`` (to ``most``; ``why`` says why)."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be at least 1, got {text!r}")
+        if value < least or (most is not None and value > most):
+            bounds = f"at least {least}" if most is None else f"from {least} to {most}"
+            raise argparse.ArgumentTypeError(f"{name} must be {bounds}{why}, got {text!r}")
         return value
 
     return parse
+
+
+def _positive_int(name: str):
+    return _int_option(name, least=1)
 
 
 def _seed(name: str):
     """argparse type: a whole number from 0 to :data:`planner.search.MAX_SEED`."""
-    def parse(text: str) -> int:
-        from planner.search import MAX_SEED
+    from planner.search import MAX_SEED
 
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if not 0 <= value <= MAX_SEED:
-            raise argparse.ArgumentTypeError(f"{name} must be from 0 to {MAX_SEED} (OMPL's "
-                                             f"seeds are 32-bit), got {text!r}")
-        return value
-
-    return parse
+    return _int_option(name, least=0, most=MAX_SEED, why=" (OMPL's seeds are 32-bit)")
 
 
 def _version() -> str:
