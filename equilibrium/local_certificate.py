@@ -67,6 +67,9 @@ def certify_disc(pair: PolygonPair, x: float, y: float, r: float) -> bool | None
     leaves Y_outer (so leaves Y), None if the current polygons cannot tell."""
     j0, m = wedges_meeting_disc(pair, x, y, r)
     vx, vy, wx, wy = pair.vx, pair.vy, pair.wx, pair.wy
+    # An outer side shorter than this is a repeated point (a closed triangle's apex a
+    # round-off from its vertex): its line points anywhere, so it certifies nothing.
+    tiny = pair.repeated_vertex
     n = len(vx)
     inside = True
     leaves = False
@@ -78,11 +81,11 @@ def certify_disc(pair: PolygonPair, x: float, y: float, r: float) -> bool | None
         # Outer sides a→w and w→b: left of each by at least r, or the disc leaves Y_outer.
         ex, ey = px - ax, py - ay
         length = math.hypot(ex, ey)
-        if length > 0.0 and ex * (y - ay) - ey * (x - ax) < r * length:
+        if length > tiny and ex * (y - ay) - ey * (x - ax) < r * length:
             leaves = True
         ex, ey = bx - px, by - py
         length = math.hypot(ex, ey)
-        if length > 0.0 and ex * (y - py) - ey * (x - px) < r * length:
+        if length > tiny and ex * (y - py) - ey * (x - px) < r * length:
             leaves = True
         if inside:
             ex, ey = bx - ax, by - ay

@@ -26,6 +26,7 @@ import numpy as np
 
 from .exceptions import InvalidQuery
 from .polygons import clip_half_plane
+from .tolerances import REPEATED_VERTEX
 
 
 @dataclass(frozen=True)
@@ -82,12 +83,14 @@ def check_length(value, name: str, *, allow_zero: bool = True) -> float:
 
 # ---------------------------------------------------------------------- signed distances
 def _lines(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit inward normals (M×2) and offsets (M) of a CCW polygon's non-degenerate edges:
-    a point z is on the inner side of edge i when n_iᵀz ≥ c_i."""
+    """Unit inward normals (M×2) and offsets (M) of a CCW polygon's edges, but for those
+    shorter than :data:`REPEATED_VERTEX` of its extent: a point z is on the inner side of edge i
+    when n_iᵀz ≥ c_i."""
     a = vertices
     e = np.roll(vertices, -1, axis=0) - a
     length = np.hypot(e[:, 0], e[:, 1])
-    keep = length > 0.0
+    extent = float(np.max(np.ptp(a, axis=0))) if len(a) else 0.0
+    keep = length > REPEATED_VERTEX * extent
     n = np.column_stack([-e[keep, 1], e[keep, 0]]) / length[keep, None]
     c = np.einsum("ij,ij->i", n, a[keep])
     return n, c
@@ -105,21 +108,21 @@ def _segment_distances(px: float, py: float, a: np.ndarray, b: np.ndarray) -> np
 
 
 def signed_distance(vertices: np.ndarray, x: float, y: float) -> float:
-    """Signed distance (m) from (x, y) to the boundary of a convex CCW polygon: the minimum
-    over edge lines inside, minus the distance to the polygon outside. Polygons of fewer than
-    three vertices (a segment or a point, no interior) give minus the distance to them;
-    an empty one gives ``-inf``."""
+    """Signed distance (m) from (x, y) to the boundary of a convex CCW polygon: the distance to
+    its nearest edge, positive inside (every edge line's inner side, edges shorter than
+    :data:`REPEATED_VERTEX` of the extent left out), negative outside. The distance is to the
+    edges' segments, not their lines, so a repeated vertex is just a boundary point. Polygons
+    of fewer than three vertices (a segment or a point, no interior) give minus the distance to
+    them; an empty one gives ``-inf``."""
     v = np.asarray(vertices, dtype=float).reshape(-1, 2)
     if len(v) == 0:
         return -math.inf
     if len(v) < 3:
         return -float(_segment_distances(x, y, v[:1], v[-1:])[0])
     n, c = _lines(v)
-    inside = n[:, 0] * x + n[:, 1] * y - c
-    dmin = float(inside.min())
-    if dmin >= 0.0:
-        return dmin
-    return -float(_segment_distances(x, y, v, np.roll(v, -1, axis=0)).min())
+    inside = bool((n[:, 0] * x + n[:, 1] * y - c).min() >= 0.0)
+    d = float(_segment_distances(x, y, v, np.roll(v, -1, axis=0)).min())
+    return d if inside else -d
 
 
 def triangle_distances(x: float, y: float, a: np.ndarray, w: np.ndarray,

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exceptions import NotAPolygon
+from .tolerances import REPEATED_VERTEX
 
 INSIDE = 0
 """Location code: the point is in the inner polygon (so in the region)."""
@@ -71,6 +72,8 @@ class PolygonPair:
         vertices = np.asarray(vertices, dtype=float)
         apexes = np.asarray(apexes, dtype=float)
         self.exact_height = float(exact_height)
+        self.repeated_vertex = REPEATED_VERTEX * float(np.max(np.ptp(vertices, axis=0)))
+        """Sides shorter than this (m) are repeated points (:data:`REPEATED_VERTEX`)."""
         self.cx = float(vertices[:, 0].mean())
         self.cy = float(vertices[:, 1].mean())
         angles = np.arctan2(vertices[:, 1] - self.cy, vertices[:, 0] - self.cx)
@@ -369,7 +372,7 @@ def points_in_convex_polygon(points: np.ndarray, vertices: np.ndarray,
     b = np.roll(vertices, -1, axis=0)
     edge = b - a
     length = np.linalg.norm(edge, axis=1)
-    keep = length > 0
+    keep = length > REPEATED_VERTEX * float(np.max(np.ptp(vertices, axis=0)))
     a, edge, length = a[keep], edge[keep], length[keep]
     # Signed distance to the left of each edge (positive inside).
     rel_x = points[:, None, 0] - a[None, :, 0]

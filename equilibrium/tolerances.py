@@ -63,6 +63,13 @@ WEDGE_ANGLE_SLACK: float = 1e-9
 pair's centre, when the wedges it meets are looked up: round-off in atan2 and asin can then
 only add a wedge to the check (harmless), never leave one out."""
 
+REPEATED_VERTEX: float = 1e-9
+"""Relative length (dimensionless, × a polygon's extent) under which a polygon's edge, or an
+outer triangle's side, is a repeated point, not an edge: PROJECT can return one vertex twice, a
+round-off apart (1e-16 of the extent), and the line through two such points points anywhere
+(it once cut a region's certified margin from 25 to 17 mm). Dropping it moves a distance by at
+most its length."""
+
 MARGIN_POLYGON_SIDES: int = 16
 """Sides N of the regular polygon circumscribing a disc of radius r, whose vertices (at r /
 cos(π/N) from its centre) SocpPerQuery tests with one SOCP (8) each to certify a margin:

@@ -161,3 +161,18 @@ def test_a_stale_erosion_is_rebuilt_only_after_its_share_of_misses(monkeypatch):
         cache.contains(p, margin=0.01)
     if er.version == cache._pair.version:
         assert er.misses == before
+
+
+def test_a_side_a_round_off_long_certifies_nothing():
+    """A closed triangle whose apex lies a round-off from its vertex (PROJECT can return one
+    point twice) has a side whose line points anywhere: it must not certify that a disc
+    leaves Y_outer. The unit square, its bottom triangle closed that way, its right one open
+    (apex (1.5, 0.5)); a disc across the right edge lies in Y_outer but not in Y_inner."""
+    from equilibrium.polygons import PolygonPair
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    apexes = np.array([[1e-16, 1e-16], [1.5, 0.5], [0.5, 1.0], [0.0, 0.5]])
+    pair = PolygonPair(square, apexes, exact_height=1e-9)
+    assert certify_disc(pair, 0.95, 0.15, 0.1) is None
+    assert certify_disc(pair, 0.5, 0.5, 0.1) is True
+    assert certify_disc(pair, 0.5, 0.05, 0.1) is False  # across the closed bottom edge

@@ -202,6 +202,41 @@ def test_margin_bounds_bracket_an_independent_distance_on_random_stances(stance,
         assert b.lower <= ind[1] + tol and ind[0] <= b.upper + tol, (p, b, ind)
 
 
+def test_margin_bounds_of_a_region_with_a_vertex_found_twice():
+    """Hypothesis found this stance: PROJECT's outer polygon held one vertex twice, a
+    round-off apart, and the line through the two put the margin's upper bound at 17.3 mm where
+    the independent formulation brackets the distance in 24.7-25.3 mm."""
+    stance = Stance.make([
+        Contact.make((0.4274820883232524, 0.3853194208954587, -0.12217698035243696),
+                     (-0.007143815691491894, -0.022743076423173615, 0.9997158188066125),
+                     0.7800373370709199),
+        Contact.make((0.03016354739604088, 0.0016217962047349044, 0.062168397131829756),
+                     (0.023582192592798756, 0.07510080119712884, 0.996897060810225),
+                     0.32080491473406175),
+        Contact.make((-0.3807776731673108, 0.30660493719384385, 0.4097669247148902),
+                     (-0.17033459427213496, -0.29413759439159465, 0.9404622276092076),
+                     1.1143189916875045)], 1.0)
+    p = np.array([0.1688118, 0.3353139])
+    cache = TestSampleCache(stance)
+    b = cache.margin(p, 1e-3 * stance.length_scale)
+    lo, hi = independent_margin_bounds(stance, p, default_box_half_width(stance), 128)
+    tol = TOL * stance.length_scale
+    assert b.lower <= hi + tol and lo <= b.upper + tol, (b, lo, hi)
+    assert b.upper == pytest.approx(0.0247, abs=2e-4)
+
+
+def test_signed_distance_ignores_a_repeated_vertex():
+    """(1, 1) twice, the second a round-off lower: the "edge" between them points down, and its
+    line's inner side would be x ≤ 1 turned outwards, putting the square's inside outside."""
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 1.0 - 1e-16], [0.0, 1.0]])
+    assert signed_distance(square, 0.95, 0.95) == pytest.approx(0.05)
+    assert signed_distance(square, 0.5, 0.9) == pytest.approx(0.1)
+    assert signed_distance(square, 0.5, 1.2) == pytest.approx(-0.2)
+    eroded = erode(square, 0.1)
+    assert sorted(map(tuple, np.round(eroded, 12))) == [(0.1, 0.1), (0.1, 0.9), (0.9, 0.1),
+                                                        (0.9, 0.9)]
+
+
 def test_margin_bounds_reach_the_accuracy_and_agree_with_contains(shipped_stance):
     cache = TestSampleCache(shipped_stance)
     if cache.status is not RegionStatus.OK:
