@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots import StanceKinematics
+from robots import StanceKinematics, independent_rows
 
 from .plan import configuration_distance
-from .profile import Stage
+from .profile import Stage, StageProfile
 from .validity import StanceValidity
 
 log = logging.getLogger(__name__)
@@ -138,6 +138,34 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
     return out
 
 
+def closure_constraint(kin: StanceKinematics, x: np.ndarray, profile=None):
+    """The stance's closure as an ``ompl.base.Constraint`` on planner coordinates: a largest
+    independent set of its rows at x (:func:`robots.independent_rows`; all of them unless the
+    stance constrains the robot redundantly, which OMPL's atlas cannot chart). Calls are
+    charged to ``profile``'s ``ompl_closure`` stage."""
+    ob, _, _ = _ompl()
+    rows = independent_rows(kin.jacobian(x))
+    whole = len(rows) == kin.codimension
+    n = kin.robot.n_coordinates
+    stage = profile if profile is not None else StageProfile()
+
+    class Closure(ob.Constraint):  # type: ignore[name-defined]
+        def __init__(self) -> None:
+            super().__init__(n, len(rows), CONSTRAINT_TOLERANCE)
+
+        def function(self, x, out) -> None:
+            with Stage(stage, "ompl_closure"):
+                e = kin.residual(np.asarray(x))
+                out[:] = e if whole else e[rows]
+
+        def jacobian(self, x, out) -> None:
+            with Stage(stage, "ompl_closure"):
+                J = kin.jacobian(np.asarray(x))
+                out[:] = J if whole else J[rows]
+
+    return Closure()
+
+
 def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.ndarray,
                   x_goal: np.ndarray, *, time_limit: float = 2.0,
                   resolution: float = DEFAULT_RESOLUTION, planner: str = PORTFOLIO,
@@ -167,18 +195,6 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
         ob, og, _ = _ompl()
         n = robot.n_coordinates
 
-        class Closure(ob.Constraint):  # type: ignore[name-defined]
-            def __init__(self) -> None:
-                super().__init__(n, kin.codimension, CONSTRAINT_TOLERANCE)
-
-            def function(self, x, out) -> None:
-                with Stage(profile, "ompl_closure"):
-                    out[:] = kin.residual(np.asarray(x))
-
-            def jacobian(self, x, out) -> None:
-                with Stage(profile, "ompl_closure"):
-                    out[:] = kin.jacobian(np.asarray(x))
-
         space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
         centre = 0.5 * (x_start[:3] + x_goal[:3])
@@ -192,7 +208,7 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
             bounds.setLow(i, float(robot.lower[i - 6]))
             bounds.setHigh(i, float(robot.upper[i - 6]))
         space.setBounds(bounds)
-        constraint = Closure()
+        constraint = closure_constraint(kin, x_start, profile)
         atlas = manifold == "atlas"
         css = ob.AtlasStateSpace(space, constraint) if atlas else ob.ProjectedStateSpace(
             space, constraint)
@@ -209,8 +225,14 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
         g = css.allocState()
         g.copy([float(v) for v in x_goal])
         if atlas:
-            css.anchorChart(s)
-            css.anchorChart(g)
+            try:
+                css.anchorChart(s)
+                css.anchorChart(g)
+            except RuntimeError as exn:  # OMPL could not build a chart (a singular Jacobian)
+                log.debug("one-step motion: %s", exn)
+                return OneStepResult(None, time.perf_counter() - start,
+                                     validity.stats.checks - checks0,
+                                     "OMPL could not anchor its atlas at the start or goal")
         ss.setStartAndGoalStates(s, g)
         names = planner.split("+")
         for i, name in enumerate(names):

@@ -573,6 +573,7 @@ class StancePlanner(TransitionSampling):
                 old_hold = node.contacts[limb]
                 t1 = self._lift_off(node, limb)
                 if t1 is None:
+                    self.stats.transitions_tried += 1  # a lift-off tried: a transition too
                     self.stats.transitions_failed += 1
                     cannot_let_go(limb)
                     continue

@@ -14,7 +14,12 @@ from equilibrium import TestSampleCache
 
 from .collision import CollisionChecker, stance_features
 from .exceptions import NoFeasibleConfiguration
-from .kinematics import PROJECTION_TOLERANCE, StanceKinematics, project_to_manifold
+from .kinematics import (
+    PROJECTION_TOLERANCE,
+    StanceKinematics,
+    independent_rows,
+    project_to_manifold,
+)
 from .scenario import Scenario
 
 
@@ -132,6 +137,8 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
     guess = scenario.initial_guess()
     posture = guess.copy()
     last: FeasibilityReport | None = None
+    closest: np.ndarray | None = None  # the projection that came nearest, if none converged
+    closest_error = np.inf
     for attempt in range(attempts):
         x0 = guess.copy()
         if attempt:
@@ -144,6 +151,8 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
             res = project_to_manifold(kin, x0, com_target=target, posture=posture,
                                       posture_gain=gain, max_iterations=300)
             if not res.success:
+                if res.error < closest_error:
+                    closest, closest_error = res.x, res.error
                 break
             q = robot.to_q(res.x)
             last = check(kin, checker, cache, q, margin)
@@ -154,6 +163,29 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
             if target is None:
                 target = _inward_target(cache, np.array(last.cm[:2]))
             x0 = res.x
-    reason = "; ".join(last.reasons()) if last else "no projection onto the stance converged"
+    reason = "; ".join(last.reasons()) if last else _unreachable(kin, closest)
     raise NoFeasibleConfiguration(f"{scenario.name}: no feasible start configuration found "
                                   f"({reason})", reason=reason)
+
+
+def _unreachable(kin: StanceKinematics, closest: np.ndarray | None) -> str:
+    """Why no projection onto the stance converged, from the one that came nearest: each
+    contact's distance from its hold there, and whether the contacts constrain the robot
+    redundantly (their Jacobian's rank below the constraint count: legs without a sideways
+    joint, say, whose holds must then line up exactly)."""
+    reason = "no projection onto the stance converged"
+    if closest is None or not kin.contacts:
+        return reason
+    errors = kin.contact_errors(closest)
+    off = sorted(((e, limb) for limb, e in errors.items() if e > 10 * PROJECTION_TOLERANCE),
+                 reverse=True)
+    if off:
+        reason += "; the nearest attempt left " + ", ".join(
+            f"{limb} {e * 1000:.3g} mm" for e, limb in off) + " from " \
+            + ("its hold" if len(off) == 1 else "their holds")
+    rank = len(independent_rows(kin.jacobian(closest)))
+    if rank < kin.codimension:
+        reason += (f"; the contacts' {kin.codimension} constraints have rank {rank} there: "
+                   "the limbs cannot place them independently, so these holds may admit no "
+                   "posture")
+    return reason

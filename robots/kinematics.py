@@ -53,6 +53,10 @@ or the CM target is given up and the contacts polished alone, and contacts that 
 fail: a hold out of reach (Newton then settles at the least-squares posture) used to cost the
 full iteration budget, 90 iterations per failed transition sample on TALOS's stairs."""
 
+RANK_TOLERANCE: float = 1e-8
+"""Relative singular value (dimensionless, of the largest) below which a row of the closure's
+Jacobian counts as dependent on the others (:func:`independent_rows`)."""
+
 
 @dataclass(frozen=True)
 class ContactAssignment:
@@ -182,6 +186,13 @@ class StanceKinematics:
         x = np.asarray(x, dtype=float)
         return self._residual_from_data(self._evaluate(x))
 
+    def contact_errors(self, x: np.ndarray) -> dict[str, float]:
+        """Per limb, the largest of its contact's residual coordinates at x (m; rad for a
+        surface's rotation): how far each contact is from its hold."""
+        e = np.abs(self.residual(x))
+        return {c.limb: float(np.max(e[a:b])) for c, a, b in
+                zip(self.contacts, self._rows[:-1], self._rows[1:], strict=True)}
+
     def tangent_map(self, x: np.ndarray) -> np.ndarray:
         """dv/dx (nv × n): Pinocchio velocity per planner-coordinate rate."""
         robot = self.robot
@@ -254,6 +265,28 @@ class ProjectionResult:
     def q(self) -> np.ndarray:
         """Not stored: use ``robot.to_q(result.x)``."""
         raise AttributeError("use robot.to_q(result.x)")
+
+
+def independent_rows(J: np.ndarray, tolerance: float = RANK_TOLERANCE) -> np.ndarray:
+    """Indices of a largest set of linearly independent rows of J, in order.
+
+    A stance can constrain a robot redundantly: Solo-8's legs have no sideways joint, so with
+    four feet down their four lateral constraints act on the base's three sideways freedoms,
+    and on the manifold (holds in line) the Jacobian has rank 11 of 12. OMPL's atlas needs a
+    full-rank constraint (its chart is the Jacobian's kernel, of dimension n − codimension).
+    Where the rank is constant near the manifold the dropped rows vanish wherever the kept ones
+    do, so the reduced constraint describes the same manifold. Rows are picked by QR with column
+    pivoting of Jᵀ; the rank counts singular values above ``tolerance`` × the largest."""
+    import scipy.linalg
+
+    if J.size == 0:
+        return np.arange(J.shape[0])
+    s = np.linalg.svd(J, compute_uv=False)
+    rank = int(np.count_nonzero(s > tolerance * s[0])) if s[0] > 0 else 0
+    if rank == J.shape[0]:
+        return np.arange(J.shape[0])
+    _, _, pivots = scipy.linalg.qr(J.T, mode="economic", pivoting=True)
+    return np.sort(pivots[:rank])
 
 
 def clamp_joints(robot: Robot, x: np.ndarray) -> np.ndarray:

@@ -20,9 +20,10 @@ these tolerances; ``verify`` implements them with its own code on the exact geom
    hold). Anywhere else any depth beyond :data:`SURFACE_TOLERANCE` is a collision. Self
    collisions are checked on every pair the URDF/SRDF does not disable, except pairs already
    in contact at the reference posture (the SRDF's, or the robot file's ``reference`` and
-   ``reference_joints``), which the model's meshes overlap by design, and, for a robot without
-   an SRDF, pairs of adjacent bodies (:func:`adjacent_bodies`: one joint apart, whose joint and
-   its limits keep them apart; the default of MoveIt's setup assistant).
+   ``reference_joints``, clipped into the joint limits), which the model's meshes overlap by
+   design, and, for a robot without an SRDF, pairs of adjacent bodies (:func:`adjacent_bodies`:
+   one joint apart, whose joint and its limits keep them apart; the default of MoveIt's setup
+   assistant).
 3. **Equilibrium with a margin.** The horizontal CM lies in the support region of the stance
    (eq. 6: every point contact, and every corner of every surface contact, a frictional point
    contact with the hold's normal and friction), at distance at least the plan's ``margin``

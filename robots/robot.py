@@ -24,7 +24,7 @@ from .exceptions import (
     UnknownLimb,
     UnknownRobot,
 )
-from .physical_rules import adjacent_bodies
+from .physical_rules import LIMIT_TOLERANCE, adjacent_bodies
 
 log = logging.getLogger(__name__)
 
@@ -93,7 +93,27 @@ class Robot:
             if j.nq != 1:
                 raise RobotFileError(f"{joint!r} is not a revolute or prismatic joint",
                                      path=spec.source or spec.name, field="reference_joints")
+            low = float(self.model.lowerPositionLimit[j.idx_q])
+            high = float(self.model.upperPositionLimit[j.idx_q])
+            if not low - LIMIT_TOLERANCE <= float(value) <= high + LIMIT_TOLERANCE:
+                unit = "m" if j.shortname() in _PRISMATIC else "rad"
+                raise RobotFileError(f"{value:g} is outside the joint's limits [{low:g}, "
+                                     f"{high:g}] {unit}", path=spec.source or spec.name,
+                                     field=f"reference_joints.{joint}")
             self.q_ref[j.idx_q] = float(value)
+        # A posture the file does not set (the SRDF's, or the neutral zeros of a URDF without
+        # one) is clipped into the joint limits: it is the planner's posture pull and the start
+        # search's first guess, and the posture at which self pairs in contact are dropped
+        # (`verify` clips it the same way).
+        joints = self.q_ref[7:]
+        low, high = self.model.lowerPositionLimit[7:], self.model.upperPositionLimit[7:]
+        outside = np.flatnonzero((joints < low) | (joints > high))
+        self.reference_clipped: list[str] = [self._joint_name_at(7 + int(i)) for i in outside]
+        if self.reference_clipped:
+            np.clip(joints, low, high, out=joints)
+            log.info("%s: the reference posture (%s) is outside the limits of %d joints "
+                        "(%s): clipped into them", self.name, spec.reference or "neutral",
+                        len(outside), ", ".join(self.reference_clipped))
         self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
         self.lower = self.model.lowerPositionLimit[7:].copy()
         self.upper = self.model.upperPositionLimit[7:].copy()
@@ -105,6 +125,14 @@ class Robot:
             self._drop_adjacent_pairs()
         self.ignored_pairs: list[tuple[str, str]] = []
         self._drop_pairs_in_contact_at_reference()
+
+    def _joint_name_at(self, idx_q: int) -> str:
+        """The name of the joint that configuration coordinate ``idx_q`` belongs to."""
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            if joint.idx_q <= idx_q < joint.idx_q + joint.nq:
+                return str(self.model.names[j])
+        raise IndexError(idx_q)
 
     def _drop_adjacent_pairs(self) -> None:
         """Without an SRDF, remove the self pairs of adjacent bodies (rule 2 of

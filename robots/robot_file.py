@@ -10,8 +10,11 @@ Format::
     package_dirs = ["../my_meshes"]               # optional, relative to this file; then
                                                   #   example-robot-data's robots and share
                                                   #   folders
-    reference = "standing"                        # optional: an SRDF posture
-    reference_joints = { FL_calf_joint = -1.5 }   # optional: joint values (rad, m) over it
+    reference = "standing"                        # optional: an SRDF posture (needs srdf)
+    reference_joints = { FL_calf_joint = -1.5 }   # optional: joint values (rad, m) over it,
+                                                  #   within the joints' limits; the rest of
+                                                  #   the posture (the SRDF's, else the
+                                                  #   neutral zeros) is clipped into them
 
     [limbs.fl]                                    # one table per limb
     frame = "FL_foot"                             # required: the end frame
@@ -138,6 +141,10 @@ def load_robot_file(file: str | Path) -> RobotFileSpec:
     reference = data.get("reference")
     if reference is not None and not isinstance(reference, str):
         raise _fail(path, "reference", "must be the name of an SRDF posture")
+    if reference is not None and srdf is None:
+        raise _fail(path, "reference", f"names an SRDF posture ({reference!r}) but the file has "
+                                       "no srdf: give srdf = ..., or set the posture's joints "
+                                       "in reference_joints")
     joints = data.get("reference_joints", {})
     if not isinstance(joints, dict) or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
@@ -154,8 +161,14 @@ def load_robot_file(file: str | Path) -> RobotFileSpec:
     bodies = [f.name for f in model.frames if f.type in (pin.FrameType.BODY,
                                                          pin.FrameType.OP_FRAME)]
     limbs: dict[str, str | ContactGeometry] = {}
+    owner: dict[str, str] = {}  # end frame → the limb that has it
     for limb, raw in limbs_raw.items():
         frame, spec = _limb(limb, raw, path)
+        if frame in owner:
+            raise _fail(path, f"limbs.{limb}.frame", f"{frame!r} is already limb "
+                                                     f"{owner[frame]}'s end frame: each limb "
+                                                     "needs its own")
+        owner[frame] = limb
         if frame not in frames:
             listed = ", ".join(bodies[:FRAMES_LISTED]) + (" ..." if len(bodies) > FRAMES_LISTED
                                                           else "")

@@ -80,10 +80,55 @@ def cmd_robots(args: argparse.Namespace) -> int:
               f"{robot.mass:.2f} kg; limbs: {limbs}")
     if args.check:
         robot = load(args.check)
-        print(f"urdf: {robot.spec.urdf_path()}; reference posture: "
-              f"{robot.spec.reference or 'neutral'}; collision pairs: "
-              f"{len(robot.collision_model.collisionPairs)}")
+        print(f"urdf: {robot.spec.urdf_path()}; reference posture: {_posture_words(robot)}; "
+              f"collision pairs: {len(robot.collision_model.collisionPairs)}")
+        srdf = robot.spec.srdf_path()
+        if srdf is not None:
+            foreign = _foreign_srdf_names(robot, srdf)
+            if foreign:
+                print(f"note: the SRDF names {len(foreign)} joints or links the URDF does not "
+                      f"have ({', '.join(foreign[:8])}{' ...' if len(foreign) > 8 else ''}): "
+                      "they are ignored (fine for an SRDF a robot's variants share; else "
+                      "check that it is this robot's)")
     return 0
+
+
+def _posture_words(robot) -> str:
+    """"standing (SRDF), 2 joints set in the file, clipped into the limits at 1 joint (knee)"."""
+    spec = robot.spec
+    words = f"{spec.reference} (SRDF)" if spec.reference else "neutral (zeros)"
+    if spec.reference_joints:
+        n = len(spec.reference_joints)
+        words += f", {n} joint{'s' if n != 1 else ''} set in the file"
+    if robot.reference_clipped:
+        n = len(robot.reference_clipped)
+        words += (f", clipped into the limits at {n} joint{'s' if n != 1 else ''} "
+                  f"({', '.join(robot.reference_clipped)})")
+    return words
+
+
+def _foreign_srdf_names(robot, srdf) -> list[str]:
+    """Joint and link names the SRDF uses that the robot's model does not have."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(srdf).getroot()
+    except (ET.ParseError, OSError):
+        return []
+    model = robot.model
+    links = {f.name for f in model.frames}
+    out: list[str] = []
+    for state in root.iter("group_state"):
+        for joint in state.iter("joint"):
+            name = joint.get("name", "")
+            if name and not model.existJointName(name) and name not in out:
+                out.append(name)
+    for pair in root.iter("disable_collisions"):
+        for key in ("link1", "link2"):
+            name = pair.get(key, "")
+            if name and name not in links and name not in out:
+                out.append(name)
+    return out
 
 
 def cmd_scenario(args: argparse.Namespace) -> int:

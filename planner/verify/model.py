@@ -3,9 +3,9 @@
 Nothing the planner computed is trusted: the mass is the sum of the URDF's inertias, the
 self-collision pairs are URDF × URDF minus the SRDF's disabled pairs (without an SRDF: minus the
 pairs of adjacent bodies, rule 2) minus the pairs already in collision at the reference posture
-(the plan's SRDF ``reference`` or the neutral one, with its ``reference_joints`` over it;
-computed here; the plan's ``ignored_pairs`` is never read). Only the plan's ``extra_frames``
-(geometry the URDF lacks) are added.
+(the plan's SRDF ``reference`` or the neutral one, with its ``reference_joints`` over it,
+clipped into the joint limits; computed here; the plan's ``ignored_pairs`` is never read).
+Only the plan's ``extra_frames`` (geometry the URDF lacks) are added.
 """
 
 from __future__ import annotations
@@ -112,6 +112,10 @@ def build_model(plan: Plan) -> VerifyModel:
         if not model.existJointName(joint) or model.joints[model.getJointId(joint)].nq != 1:
             raise PlanFileError(f"reference_joints: no revolute or prismatic joint {joint!r}")
         q_ref[model.joints[model.getJointId(joint)].idx_q] = float(value)
+    # The planner's robot clips a reference posture outside the joint limits into them (an
+    # SRDF's, or a URDF's neutral zeros): the pairs in contact are judged there.
+    np.clip(q_ref[7:], model.lowerPositionLimit[7:], model.upperPositionLimit[7:],
+            out=q_ref[7:])
     gdata = exact_geometry_data(gmodel)
     pin.computeCollisions(model, data, gmodel, gdata, q_ref, False)
     dropped = []

@@ -87,6 +87,10 @@ def bad_file(tmp_path: Path, old: str, new: str) -> Path:
     ('radius = 0.0263\n\n[limbs.hr]', 'radius = -1.0\n\n[limbs.hr]', "limbs.hl"),
     ('reference = "standing"', 'reference = "sitting"', "reference"),
     ('name = "go2"', 'nmae = "go2"', "nmae"),
+    ('srdf = "package://go2_description/srdf/go2.srdf"\n', '', "reference"),  # no SRDF
+    ('frame = "RL_foot"', 'frame = "FL_foot"', "limbs.hl.frame"),  # fl's frame again
+    ('reference = "standing"', 'reference = "standing"\n'
+     'reference_joints = { FL_calf_joint = -3.5 }', "reference_joints.FL_calf_joint"),
     ('frame = "RR_foot"\nradius = 0.0263', 'frame = "RR_foot"\nradius = 0.0263\n'
      '[torque_limits]\njoints = { FL_calf_joint = -5.0 }', "torque_limits.joints.FL_calf_joint"),
     ('frame = "RR_foot"\nradius = 0.0263', 'frame = "RR_foot"\nradius = 0.0263\n'
@@ -101,6 +105,53 @@ def test_bad_robot_files_give_one_error_line_naming_the_file_and_field(tmp_path,
     assert f": {field}: " in err[0]
     with pytest.raises(RobotFileError):
         load(str(path), fresh=True)
+
+
+def test_a_reference_posture_outside_the_limits_is_clipped_and_verify_agrees(tmp_path, capsys):
+    """Laikago's URDF has no SRDF and its neutral zeros put the calves outside their limits:
+    the reference posture is clipped into them, ``--check`` says so, and verify judges the
+    pairs in contact at the same clipped posture (rule 2)."""
+    from planner.plan import Plan
+    from planner.verify.model import build_model
+
+    path = tmp_path / "laikago.toml"
+    path.write_text('name = "laikago"\n'
+                    'urdf = "package://laikago_description/urdf/laikago.urdf"\n'
+                    + "".join(f'[limbs.{limb}]\nframe = "{frame}"\n' for limb, frame in
+                              [("fl", "FL_foot"), ("fr", "FR_foot"), ("hl", "RL_foot"),
+                               ("hr", "RR_foot")]))
+    robot = load(str(path), fresh=True)
+    raw = robot.model.referenceConfigurations  # untouched: no SRDF
+    assert not len(raw)
+    calves = ["FL_calf_joint", "FR_calf_joint", "RL_calf_joint", "RR_calf_joint"]
+    assert robot.reference_clipped == calves
+    assert robot.within_limits(robot.q_ref)
+    assert main(["robots", "--check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "neutral (zeros), clipped into the limits at 4 joints (FL_calf_joint" in out
+    plan = Plan(robot=str(path), urdf=str(robot.spec.urdf_path()), mass=robot.mass,
+                gravity=[0.0, 0.0, -9.81], holds=[], limbs=dict(robot.contact_geometry),
+                stances=[], steps=[], package_dirs=robot.spec.package_dirs())
+    assert _pair_names(build_model(plan).geometry) == _pair_names(robot.collision_model)
+
+
+def test_check_names_srdf_joints_the_urdf_lacks(tmp_path, capsys):
+    """Solo-8 shares Solo-12's SRDF, which names hip abduction joints Solo-8 has not."""
+    path = tmp_path / "solo8.toml"
+    path.write_text(SOLO8)
+    assert main(["robots", "--check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "reference posture: standing (SRDF)" in out
+    assert "note: the SRDF names 8 joints or links the URDF does not have (FL_HAA" in out
+
+
+SOLO8 = """name = "solo8"
+urdf = "package://solo_description/robots/solo.urdf"
+srdf = "package://solo_description/srdf/solo.srdf"
+reference = "standing"
+""" + "".join(f'[limbs.{limb}]\nframe = "{limb.upper()}_FOOT"\nradius = 0.0161\n'
+              for limb in ("fl", "fr", "hl", "hr"))
+"""Solo-8 (example-robot-data's solo.urdf): legs without a sideways (HAA) joint."""
 
 
 def test_a_scenario_naming_a_bad_robot_file_names_its_robot_field(tmp_path):
