@@ -138,7 +138,8 @@ def densify(kin: StanceKinematics, path: list[np.ndarray], resolution: float
     return out
 
 
-def closure_constraint(kin: StanceKinematics, x: np.ndarray, profile=None):
+def closure_constraint(kin: StanceKinematics, x: np.ndarray,
+                       profile: StageProfile | None = None):
     """The stance's closure as an ``ompl.base.Constraint`` on planner coordinates: a largest
     independent set of its rows at x (:func:`robots.independent_rows`; all of them unless the
     stance constrains the robot redundantly, which OMPL's atlas cannot chart). Calls are
