@@ -26,7 +26,7 @@ from .approximation import (
     check_eps,
 )
 from .clarabel_solver import FeasibilitySolver
-from .exceptions import InvalidQuery
+from .exceptions import InvalidQuery, InvalidStance
 from .friction_models import FrictionModel
 from .local_certificate import certify_disc, nearest_refinable
 from .margins import (
@@ -134,6 +134,9 @@ class TestSampleCache:
     def __init__(self, stance: Stance, eps: float | None = None, *,
                  friction: FrictionModel | None = None, box_half_width: float | None = None,
                  approximation: RegionApproximation | None = None):
+        if not isinstance(stance, Stance):
+            raise InvalidStance(f"TestSampleCache takes an equilibrium.Stance, got "
+                                f"{type(stance).__name__}")
         self.stance = stance
         self.eps = default_test_eps(stance) if eps is None else check_eps(eps)
         self.approx = approximation or RegionApproximation(stance, friction, box_half_width)
@@ -206,6 +209,8 @@ class TestSampleCache:
         try:
             x = float(point[0])
             y = float(point[1])
+            if len(point) != 2:
+                raise IndexError
         except (TypeError, ValueError, IndexError):
             raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
         if not (math.isfinite(x) and math.isfinite(y)):
@@ -437,6 +442,8 @@ class TestSampleCache:
         try:
             x = float(point[0])
             y = float(point[1])
+            if len(point) != 2:
+                raise IndexError
         except (TypeError, ValueError, IndexError):
             raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
         if not (math.isfinite(x) and math.isfinite(y)):

@@ -78,6 +78,19 @@ PATCH_PLANARITY_TOLERANCE: float = 1e-6
 """Largest distance (m) of a hold patch's point from the plane through its first three."""
 
 
+QUATERNION_NORM_TOLERANCE: float = 1e-6
+"""Largest deviation (dimensionless) of a configuration's base quaternion from unit norm: the
+planner writes them normalised to round-off; anything else is not a rotation and the file is
+malformed (``verify`` does not rescale it into one)."""
+
+
+def _is_number(value: Any, whole: bool = False) -> bool:
+    """A JSON number (not a boolean, not a string); with ``whole``, an integer."""
+    if isinstance(value, bool):
+        return False
+    return isinstance(value, int) if whole else isinstance(value, (int, float))
+
+
 def configuration_distance(q1: np.ndarray, q2: np.ndarray) -> float:
     """Distance between configurations: the largest of the base displacement's coordinates
     (m), the base rotation angle (rad) and any joint's change (rad or m)."""
@@ -359,17 +372,32 @@ class Plan:
                 start = _stance_list(start, "start", limbs, len(holds), where)
             steps = []
             for i, s in enumerate(data["steps"]):
-                if not 0 <= int(s["stance"]) < len(stances):
+                if not _is_number(s["stance"], whole=True) \
+                        or not 0 <= int(s["stance"]) < len(stances):
                     raise PlanFileError(f"steps[{i}]: bad stance index {s['stance']!r}",
                                         path=where)
-                path = [np.asarray(q, dtype=float) for q in s["path"]]
+                raw = s["path"]
+                if not isinstance(raw, list) or not all(
+                        isinstance(q, list) and all(_is_number(v) for v in q) for q in raw):
+                    bad = next(k for k, q in enumerate(raw) if not isinstance(q, list)
+                               or not all(_is_number(v) for v in q)) \
+                        if isinstance(raw, list) else None
+                    raise PlanFileError(f"steps[{i}].path" + ("" if bad is None else f"[{bad}]")
+                                        + ": a configuration is a list of numbers", path=where)
+                path = [np.asarray(q, dtype=float) for q in raw]
                 if not path:
                     raise PlanFileError(f"steps[{i}]: empty path", path=where)
                 for k, q in enumerate(path):
                     what = ("is not a list of numbers" if q.ndim != 1 else
                             f"has {len(q)} entries, the step's first {len(path[0])}"
                             if len(q) != len(path[0]) else
-                            "has a non-finite entry" if not np.all(np.isfinite(q)) else "")
+                            "has a non-finite entry" if not np.all(np.isfinite(q)) else
+                            "has fewer than 7 entries (the base's position and quaternion)"
+                            if len(q) < 7 else
+                            f"has a base quaternion of norm {np.linalg.norm(q[3:7]):.6g} "
+                            f"(a rotation's is 1, within {QUATERNION_NORM_TOLERANCE:g})"
+                            if abs(np.linalg.norm(q[3:7]) - 1.0) > QUATERNION_NORM_TOLERANCE
+                            else "")
                     if what:
                         raise PlanFileError(f"steps[{i}].path[{k}]: the configuration {what}",
                                             path=where)

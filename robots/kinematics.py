@@ -23,7 +23,7 @@ from scipy.linalg.lapack import dposv as _dposv
 from equilibrium import Stance
 
 from .contact_model import ContactGeometry
-from .exceptions import ContactDoesNotFit, UnknownLimb
+from .exceptions import ContactDoesNotFit, InvalidConfiguration, UnknownLimb
 from .robot import Robot
 from .terrain import Hold, Terrain
 
@@ -317,7 +317,14 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
             (:func:`_stalled`; a sampler that only wants a valid configuration gives up sooner).
     """
     robot = kin.robot
-    x = clamp_joints(robot, np.asarray(x0, dtype=float))
+    if max_iterations < 0 or stall_window < 1:
+        raise ValueError(f"max_iterations must be ≥ 0 and stall_window ≥ 1, got "
+                         f"{max_iterations} and {stall_window}")
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (robot.n_coordinates,):  # a non-finite x0 fails to converge, reported so
+        raise InvalidConfiguration(f"{robot.name}: x0 must be {robot.n_coordinates} planner "
+                                   f"coordinates, got shape {x0.shape}")
+    x = clamp_joints(robot, x0)
     err = math.inf
     n = len(x)
     secondary = com_target is not None or (posture is not None and posture_gain > 0)

@@ -12,6 +12,9 @@ from .exceptions import ModelDataError
 OWN_DATA = Path(__file__).resolve().parent / "data"
 """The URDF/SRDF files shipped with stanceplan (the climber)."""
 
+ROBOT_FILES = Path(__file__).resolve().parent / "robot_files"
+"""The shipped robot files (``robots/robot_files/``), loadable by their names."""
+
 
 @functools.cache
 def example_robot_data_share() -> Path:

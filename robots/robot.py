@@ -24,6 +24,7 @@ from .exceptions import (
     UnknownLimb,
     UnknownRobot,
 )
+from .paths import ROBOT_FILES
 from .physical_rules import LIMIT_TOLERANCE, adjacent_bodies
 
 log = logging.getLogger(__name__)
@@ -277,6 +278,10 @@ class Robot:
 
     def to_q(self, x: np.ndarray) -> np.ndarray:
         """Planner coordinates x = (p, r, joints) → Pinocchio configuration q."""
+        if len(x) != self.n_coordinates:
+            raise InvalidConfiguration(f"{self.name}: planner coordinates have "
+                                       f"{self.n_coordinates} entries (base position, rotation "
+                                       f"vector, {self.n_joints} joints), got {len(x)}")
         q = np.empty(self.model.nq)
         q[:3] = x[:3]
         # The unit quaternion of the rotation vector r: (sin(θ/2) r/θ, cos(θ/2)), θ = |r|.
@@ -333,7 +338,6 @@ def add_contact_frame(model: pin.Model, name: str, parent: str,
 _CACHE: dict[str, Robot] = {}
 
 
-ROBOT_FILES = Path(__file__).resolve().parent / "robot_files"
 """Robot files shipped with stanceplan (``NAME.toml``), loaded by name like the catalogue."""
 
 

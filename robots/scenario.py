@@ -24,7 +24,8 @@ Format (TOML shown; JSON has the same structure)::
     base_rotation = [0.0, 1.4, 0.0]    # initial guess, rotation vector (rad)
 
     [limb_holds]                       # optional: the holds a limb may use (names with
-    left_hand = ["rail_*"]             #   shell-style wildcards, or indices); others: any
+    left_hand = ["rail_*"]             #   shell-style wildcards, or indices; [] for none:
+                                       #   the limb is never placed); others: any
 
     [goal]                             # one of:
     limb = "fl"                        #   a limb on a hold ...
@@ -208,9 +209,9 @@ def _limb_holds(raw: Any, robot: Robot, terrain: Terrain, path: str | None
     out = {}
     for limb, patterns in raw.items():
         fld = f"limb_holds.{limb}"
-        if not isinstance(patterns, list) or not patterns:
-            raise _fail("must be a non-empty list of hold names (wildcards allowed) or indices",
-                        path, fld)
+        if not isinstance(patterns, list):
+            raise _fail("must be a list of hold names (wildcards allowed) or indices, or [] "
+                        "(the limb is never placed)", path, fld)
         holds: set[int] = set()
         for pattern in patterns:
             if isinstance(pattern, str) and any(c in pattern for c in "*?["):

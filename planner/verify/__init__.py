@@ -4,6 +4,9 @@ Implements :mod:`robots.physical_rules` with its own code on the exact geometry,
 the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame`,
 :func:`robots.physical_rules.adjacent_bodies` and the plan file's reader:
 
+* :mod:`.definition` checks the plan's URDF and SRDF paths, contact geometry, added frames
+  and reference posture against the robot's own definition (its catalogue entry or robot
+  file), which the plan must not redefine;
 * :mod:`.model` rebuilds the robot from the URDF/SRDF (mass from the URDF's inertias; self
   pairs from the SRDF, or without one all but adjacent bodies', minus those in collision at
   the reference posture, computed here);

@@ -44,7 +44,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "torque": ("ratio |τ|/τ_max", f"tolerance 1 + {TORQUE_RATIO_TOLERANCE:g}; fresh SOCP of "
                "contact forces and joint torques, plans made with torque limits"),
     "solver failure": ("SOCPs", "Clarabel status other than solved or primal infeasible"),
-    "model": ("", "every geometry sampled, gravity along -z"),
+    "model": ("", "the robot's own definition, every geometry sampled, gravity along -z"),
 }
 """Kinds of violation → (unit of their worst value, the rule and tolerance), for
 :meth:`VerifyReport.lines`."""

@@ -21,6 +21,7 @@ from robots.physical_rules import (
 
 from ..plan import Plan, configuration_distance
 from .contacts import HoldGeometry, contact_errors, feature
+from .definition import check_definition, with_recorded_reference
 from .equilibrium_check import (
     ContactPoints,
     Equilibrium,
@@ -88,8 +89,13 @@ def _check_plan_level(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None
 
 def verify_plan(plan: Plan) -> VerifyReport:
     """Check ``plan`` against every physical rule (see :mod:`planner.verify`)."""
-    vm = build_model(plan)
+    if not isinstance(plan, Plan):
+        raise TypeError(f"verify_plan takes a planner.Plan (Plan.load(path)), got "
+                        f"{type(plan).__name__}")
     report = VerifyReport()
+    plan = with_recorded_reference(plan, report)
+    vm = build_model(plan)
+    check_definition(plan, vm, report)
     _check_plan_level(plan, vm, report)
     if vm.dropped_pairs:
         report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "
@@ -296,14 +302,16 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         return
     if torques is not None:
         _check_torques(torques, report, q, torque_points, where)
-    outside, failed = 0, 0
+    outside, failed, failed_status = 0, 0, ""
     for p in queries[1:]:
         answer, status = problem.solve(p)
         outside += answer is Equilibrium.INFEASIBLE
-        failed += answer is Equilibrium.SOLVER_FAILED
+        if answer is Equilibrium.SOLVER_FAILED:
+            failed += 1
+            failed_status = failed_status or str(status)
     if failed:
         report.violation("solver failure", float(failed),
-                         f"{where}: solver failed on {failed} margin points ({status})")
+                         f"{where}: solver failed on {failed} margin points ({failed_status})")
     if outside:
         report.violation("margin", float(outside),
                          f"{where}: {outside} of {certificate_ring} points at the margin "

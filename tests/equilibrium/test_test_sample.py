@@ -220,3 +220,15 @@ def test_refine_to_runs_project_on_the_cache_polygons(shipped_stance):
     cache.refine_to(1e-5)
     if cache.status is RegionStatus.OK:
         assert cache.approx.gap() <= 1e-5
+
+
+def test_a_cache_of_something_else_or_a_query_of_three_numbers_is_refused(shipped_stance):
+    from equilibrium import InvalidQuery, InvalidStance
+
+    with pytest.raises(InvalidStance, match="takes an equilibrium.Stance"):
+        TestSampleCache("x")
+    cache = TestSampleCache(shipped_stance)
+    with pytest.raises(InvalidQuery, match=r"must be \(x, y\)"):
+        cache.contains((0.4, 0.1, 0.2))
+    with pytest.raises(InvalidQuery, match=r"must be \(x, y\)"):
+        cache.margin((0.4, 0.1, 0.2))

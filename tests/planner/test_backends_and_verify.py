@@ -140,10 +140,21 @@ def test_a_malformed_configuration_is_named_with_what_is_wrong(tmp_path, wall):
                                             rf"the step's first {n}"):
         Plan.load(path)
     bad = json.loads(json.dumps(doc))
-    bad["steps"][0]["path"][0][3] = None
+    bad["steps"][0]["path"][0][3] = float("nan")
     path.write_text(json.dumps(bad))
     with pytest.raises(PlanFileError, match=r"steps\[0\]\.path\[0\]: .*non-finite"):
         Plan.load(path)
+    for value, message in ((None, "a configuration is a list of numbers"),
+                           ("0.5", "a configuration is a list of numbers"),
+                           (1.5, "base quaternion of norm")):
+        bad = json.loads(json.dumps(doc))
+        if isinstance(value, float):
+            bad["steps"][0]["path"][0][3:7] = [v * value for v in bad["steps"][0]["path"][0][3:7]]
+        else:
+            bad["steps"][0]["path"][0][3] = value
+        path.write_text(json.dumps(bad))
+        with pytest.raises(PlanFileError, match=rf"steps\[0\]\.path\[0\]: .*{message}"):
+            Plan.load(path)
 
 
 # A stance of anymal-stairs (seed 2, one SOCP per query) and a CM 0.2 mm from its region's

@@ -179,9 +179,12 @@ def test_lifting_a_foot_and_putting_it_back_verifies_with_its_start(climber):
 
 
 def test_a_sole_mesh_touching_only_within_its_features_is_accepted(talos):
+    """TALOS's sole face is its ankle mesh's lowest face: standing, the mesh touches the ground
+    (to round-off: the corners lie 0.45 mm below the sole frame, where the mesh's lowest
+    vertex is), within the feature, and that is no collision."""
     report = verify(talos.plan([talos.q]))
     assert report.ok, report.failures
-    assert 0 < report.worst_depth_inside_features <= PENETRATION_TOLERANCE
+    assert report.worst_depth_inside_features <= PENETRATION_TOLERANCE
     assert report.worst_depth_outside_features == 0.0
 
 
@@ -321,8 +324,11 @@ class Talos:
         data = self.model.createData()
         pin.framesForwardKinematics(self.model, data, q)
         self.corners, self.holds, tasks = {}, [], []
-        for frame, (x0, x1), (y0, y1) in SOLES.values():
-            corners = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]], float)
+        for limb, (frame, (x0, x1), (y0, y1)) in SOLES.items():
+            # TALOS's definition (verify checks a plan's limbs against it): the footprint, on
+            # the sole face 0.45 mm below the sole frame.
+            corners = np.array(self.spec.limbs[limb].points, dtype=float)
+            assert np.allclose(corners[:, :2], [[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
             self.corners[frame] = corners
             M = data.oMf[self.model.getFrameId(frame)]
             centre = M.act(corners.mean(axis=0))
@@ -345,7 +351,8 @@ class Talos:
     def plan(self, path) -> dict:
         limbs = {limb: {"frame": frame, "points": self.corners[frame].tolist()}
                  for limb, (frame, _, _) in SOLES.items()}
-        limbs["left_hand"] = "left_hand_contact"
+        hand = self.spec.limbs["left_hand"]
+        limbs["left_hand"] = {"frame": hand.frame, "points": [list(p) for p in hand.points]}
         return {"robot": "talos", "urdf": str(self.spec.urdf_path()),
                 "mass": float(sum(i.mass for i in self.model.inertias)),
                 "gravity": [0, 0, -9.81],
@@ -359,8 +366,6 @@ class Talos:
                              {"limb": "right_foot", "hold": 1}]],
                 "steps": [{"stance": 0, "path": [np.asarray(q).tolist() for q in path]}],
                 "package_dirs": self.spec.package_dirs(), "srdf": str(self.spec.srdf_path()),
-                "extra_frames": {"left_hand_contact": {"parent": "gripper_left_base_link",
-                                                       "offset": [0.0, 0.017, -0.122]}},
                 "stats": {}}
 
 
@@ -493,7 +498,10 @@ def test_verify_imports_none_of_the_planners_checks():
             for name in names:
                 assert not name.startswith(forbidden), (path.name, name)
                 if name.startswith("robots"):
-                    assert name == "robots.physical_rules", (path.name, name)
+                    # The rules' tolerances, and the robot's definition (the catalogue, the
+                    # robot-file parser, where shipped files live): never the planner's checks.
+                    assert name in ("robots.physical_rules", "robots.catalog",
+                                    "robots.robot_file", "robots.paths"), (path.name, name)
 
 
 
@@ -524,3 +532,44 @@ def test_the_verifiers_collision_queries_see_a_shallow_penetration():
     assert not pin.computeCollisions(model, data, gm, plain, q, False)
     assert pin.computeDistance(gm, plain, 0).min_distance < -4e-4
     assert pin.computeCollisions(model, data, gm, exact_geometry_data(gm), q, False)
+
+
+# ---------------------------------------------------------------------- the robot's definition
+def test_a_plan_cannot_redefine_the_robots_contact_geometry(climber, talos):
+    """Rule 1 is checked on the robot's own contact geometry: soles drawn three times larger
+    (a margin the real soles do not have) or a foot sphere of another radius are violations."""
+    doc = four(climber)
+    doc["limbs"]["fl"]["radius"] *= 2
+    report = verify(doc)
+    assert report.count("model") == 1
+    assert "limbs.fl: the plan's contact geometry is not climber's: radius" in \
+        report.tallies["model"].worst_message
+    doc = talos.plan([talos.q])
+    sole = np.array(doc["limbs"]["left_foot"]["points"])
+    doc["limbs"]["left_foot"]["points"] = (3 * (sole - sole.mean(axis=0))
+                                          + sole.mean(axis=0)).tolist()
+    report = verify(doc)
+    assert report.count("model") == 1 and "points up to" in report.tallies["model"].worst_message
+
+
+def test_a_plan_cannot_switch_the_robots_srdf_or_name_an_unknown_robot(climber):
+    doc = four(climber)
+    doc["srdf"] = str(CATALOG["hyq"].srdf_path())
+    report = verify(doc)
+    assert report.count("model") >= 1 and "srdf:" in report.tallies["model"].worst_message
+    doc = four(climber)
+    doc["robot"] = "no_such_robot"
+    report = verify(doc)
+    assert not report.ok and "its definition does not load" in \
+        report.tallies["model"].worst_message
+
+
+def test_a_plan_without_a_recorded_reference_posture_uses_the_robots(climber):
+    report = verify(four(climber))  # the test plans record none
+    assert report.ok, report.failures
+    assert any("climber's (standing) used" in n for n in report.notes)
+
+
+def test_verify_plan_takes_a_plan_not_a_path():
+    with pytest.raises(TypeError, match=r"Plan.load\(path\)"):
+        verify_plan("plan.json")

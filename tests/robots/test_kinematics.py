@@ -116,3 +116,20 @@ def test_equilibrium_stance_uses_the_holds_and_the_robots_mass():
     stance = StanceKinematics(robot, terrain, contacts).equilibrium_stance()
     assert stance.mass == pytest.approx(robot.mass)
     assert stance.n_contacts == 4
+
+
+def test_malformed_arguments_are_typed_errors():
+    """A wrong number of coordinates or a negative budget is named, not an IndexError or an
+    UnboundLocalError from inside; a non-finite start fails to converge and says so."""
+    from robots import InvalidConfiguration
+
+    robot, terrain, q, contacts = stance_on_flat_ground("climber", 4)
+    kin = StanceKinematics(robot, terrain, contacts)
+    x = robot.to_x(q)
+    with pytest.raises(InvalidConfiguration, match="18 entries"):
+        kin.residual(np.zeros(5))
+    with pytest.raises(InvalidConfiguration, match="18 planner coordinates"):
+        project_to_manifold(kin, np.zeros(5))
+    with pytest.raises(ValueError, match="max_iterations"):
+        project_to_manifold(kin, x, max_iterations=-1)
+    assert not project_to_manifold(kin, np.full(len(x), np.nan)).success

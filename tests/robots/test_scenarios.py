@@ -127,7 +127,7 @@ cm_min = [0.5, -1.0, -1.0]
     (GOOD.replace("[goal]\ncm_min = [0.5, -1.0, -1.0]", ""), "goal"),
     (GOOD.replace("[goal]", "[limb_holds]\nflx = [0]\n[goal]"), "limb_holds.flx"),
     (GOOD.replace("[goal]", '[limb_holds]\nfl = ["zz*"]\n[goal]'), "limb_holds.fl"),
-    (GOOD.replace("[goal]", "[limb_holds]\nfl = []\n[goal]"), "limb_holds.fl"),
+    (GOOD.replace("[goal]", "[limb_holds]\nfl = []\n[goal]"), "start.stance.fl"),  # never placed
     (GOOD.replace("[goal]", "[limb_holds]\nfl = [1, 2]\n[goal]"), "start.stance.fl"),
     (GOOD.replace("cm_min = [0.5, -1.0, -1.0]", 'limb = "fl"\nhold = 3\ncm_min = [0, 0, 0]'),
      "goal"),
