@@ -24,6 +24,7 @@ from .exceptions import PlanFileError, PlannerError, RaceError, SettingsError, U
 from .heuristic import GoalHeuristic
 from .one_step import OneStepResult, plan_one_step
 from .plan import Plan, PlanStep, configuration_distance
+from .plan_assembly import scenario_world
 from .search import PlannerSettings, PlanResult, StancePlanner, plan_scenario
 from .validity import StanceValidity, ValidityStats
 from .verify import VerifyReport, verify_plan
@@ -57,5 +58,6 @@ __all__ = [
     "make_backend",
     "plan_one_step",
     "plan_scenario",
+    "scenario_world",
     "verify_plan",
 ]

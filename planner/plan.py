@@ -61,6 +61,7 @@ Keys:
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import dataclass, field
@@ -311,7 +312,7 @@ class Plan:
         return [(s.stance, q) for s in self.steps for q in s.path]
 
     def to_dict(self) -> dict[str, Any]:
-        """The file form."""
+        """The file form (a copy: editing it leaves the plan as it is)."""
         out = {"robot": self.robot, "urdf": self.urdf, "mass": self.mass,
                "gravity": list(self.gravity), "holds": self.holds, "boxes": self.boxes,
                "limbs": self.limbs, "stances": self.stances,
@@ -329,7 +330,7 @@ class Plan:
         if self.torque_limits:
             out["torque_limits"] = True
             out["joint_torque_limits"] = dict(self.joint_torque_limits)
-        return out
+        return copy.deepcopy(out)
 
     def save(self, path: str | Path) -> None:
         """Write the plan as JSON (atomically)."""

@@ -66,3 +66,15 @@ def assemble_plan(robot: Robot, terrain: Terrain,
         reference=robot.spec.reference, reference_joints=dict(robot.spec.reference_joints),
         torque_limits=torque_limits,
         joint_torque_limits=joint_torque_limits(robot).as_dict() if torque_limits else {})
+
+
+def scenario_world(scenario) -> dict:
+    """A scenario's world in the plan file's form: its name, robot (as a plan records it),
+    holds, boxes and start stance, for ``verify_plan(plan, world)``
+    (:mod:`planner.verify.world`)."""
+    terrain = scenario.terrain
+    return {"name": scenario.name, "robot": scenario.robot_name,
+            "holds": [h.to_dict() for h in terrain.holds],
+            "boxes": [b.to_dict() for b in terrain.boxes],
+            "start": [{"limb": k, "hold": v} for k, v in sorted(scenario.start_stance.items())]}
+

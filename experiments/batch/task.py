@@ -171,7 +171,7 @@ def run_task(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def _plan(task: Task) -> dict[str, Any]:
-    from planner import PlannerSettings, StancePlanner, verify_plan
+    from planner import PlannerSettings, StancePlanner, scenario_world, verify_plan
     from robots import find_start_configuration
     from robots.scenario import scenario_from_dict
 
@@ -196,7 +196,7 @@ def _plan(task: Task) -> dict[str, Any]:
     out["plan_json"] = json.dumps(plan.to_dict(), indent=1)
     if task.verify:
         t1 = time.perf_counter()
-        report = verify_plan(plan)
+        report = verify_plan(plan, scenario_world(scenario))  # in the scenario's world too
         out.update(verified=bool(report.ok), not_in_equilibrium=report.not_in_equilibrium,
                    collisions=report.collisions, verify_time_s=time.perf_counter() - t1)
     return out

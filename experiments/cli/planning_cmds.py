@@ -93,6 +93,9 @@ def add_planning_parsers(sub, epilog: str) -> None:
                             "collisions, static equilibrium, continuity. Exits 1 on any "
                             "violation.", epilog=epilog)
     verify.add_argument("plan", help="plan file (JSON)")
+    verify.add_argument("--scenario", metavar="S",
+                        help="the scenario the plan was made for (a shipped name or a file): "
+                             "its robot, holds, boxes and start must be the plan's")
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -213,10 +216,15 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def cmd_verify(args: argparse.Namespace) -> int:
     """``stanceplan verify``."""
-    from planner import Plan, verify_plan
+    from planner import Plan, scenario_world, verify_plan
 
     plan = Plan.load(args.plan)
-    report = verify_plan(plan)
+    world = None
+    if args.scenario:
+        from robots import load_scenario
+
+        world = scenario_world(load_scenario(args.scenario))
+    report = verify_plan(plan, world)
     for line in report.lines():
         print(line)
     if report.ok:

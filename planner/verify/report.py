@@ -45,6 +45,7 @@ KINDS: dict[str, tuple[str, str]] = {
                "contact forces and joint torques, plans made with torque limits"),
     "solver failure": ("SOCPs", "Clarabel status other than solved or primal infeasible"),
     "model": ("", "the robot's own definition, every geometry sampled, gravity along -z"),
+    "scenario": ("", "the plan's robot, holds, boxes and start are the scenario's"),
 }
 """Kinds of violation → (unit of their worst value, the rule and tolerance), for
 :meth:`VerifyReport.lines`."""

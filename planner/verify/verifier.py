@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +43,7 @@ from .penetration import (
 )
 from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
 from .torques import TorqueAnswer, TorqueChecker, TorquePoint
+from .world import check_world
 
 GRAVITY_DIRECTION_TOLERANCE: float = 1e-9
 """Largest horizontal part (relative, dimensionless) of the plan's gravity vector."""
@@ -87,8 +90,9 @@ def _check_plan_level(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None
                          f"{_fmt(_stance_set(plan.start))}")
 
 
-def verify_plan(plan: Plan) -> VerifyReport:
-    """Check ``plan`` against every physical rule (see :mod:`planner.verify`)."""
+def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyReport:
+    """Check ``plan`` against every physical rule (see :mod:`planner.verify`) and, given its
+    scenario's ``world`` (:func:`planner.scenario_world`), that it was made in that world."""
     if not isinstance(plan, Plan):
         raise TypeError(f"verify_plan takes a planner.Plan (Plan.load(path)), got "
                         f"{type(plan).__name__}")
@@ -96,6 +100,7 @@ def verify_plan(plan: Plan) -> VerifyReport:
     plan = with_recorded_reference(plan, report)
     vm = build_model(plan)
     check_definition(plan, vm, report)
+    check_world(plan, world, report)
     _check_plan_level(plan, vm, report)
     if vm.dropped_pairs:
         report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "

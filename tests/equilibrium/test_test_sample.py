@@ -225,7 +225,7 @@ def test_refine_to_runs_project_on_the_cache_polygons(shipped_stance):
 def test_a_cache_of_something_else_or_a_query_of_three_numbers_is_refused(shipped_stance):
     from equilibrium import InvalidQuery, InvalidStance
 
-    with pytest.raises(InvalidStance, match="takes an equilibrium.Stance"):
+    with pytest.raises(InvalidStance, match=r"takes an equilibrium\.Stance"):
         TestSampleCache("x")
     cache = TestSampleCache(shipped_stance)
     with pytest.raises(InvalidQuery, match=r"must be \(x, y\)"):

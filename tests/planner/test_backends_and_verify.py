@@ -185,3 +185,34 @@ def test_an_undecided_equilibrium_query_rejects_the_configuration(wall):
                            CollisionChecker(robot, sc.terrain), stats)
     assert not check.valid_q(q)
     assert stats.solver_failures == 1 and stats.equilibrium_failures == 0
+
+
+def test_verify_against_the_scenario_catches_an_edited_world(tmp_path, capsys):
+    """A plan's holds and boxes are its world: raised with the robot, or removed, they still
+    make a consistent plan. Given the scenario, verify compares them (kind "scenario")."""
+    from planner import PlannerSettings, plan_scenario, scenario_world, verify_plan
+    from robots import load_scenario
+
+    sc = load_scenario("hyq-slope")
+    result = plan_scenario(sc, PlannerSettings(time_limit=60, seed=1, margin=0.01))
+    assert result.found, result.message
+    plan = result.plan
+    report = verify_plan(plan, scenario_world(sc))
+    assert report.ok, report.failures
+    assert "scenario" not in report.skipped
+    assert "scenario" in verify_plan(plan).skipped  # without it: not checked, and said so
+    doc = plan.to_dict()
+    for hold in doc["holds"]:
+        hold["position"][2] += 0.03
+    edited = Plan.from_dict(json.loads(json.dumps(doc)))
+    report = verify_plan(edited, scenario_world(sc))
+    assert report.count("scenario") == 1
+    assert "holds[0].position[2]" in report.tallies["scenario"].worst_message
+    doc = plan.to_dict()
+    doc["boxes"] = []
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path), "--scenario", "hyq-slope"]) == 1
+    out = capsys.readouterr().out
+    assert "scenario: 1 violation" in out and "boxes (0 entries, not" in out
+    assert main(["verify", str(path), "--scenario", "no-such-scenario"]) == 2
