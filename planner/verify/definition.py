@@ -5,7 +5,8 @@ contact geometry (a foot sphere, a sole's corners), the frames added to the URDF
 reference posture. Rule 1 checks the contacts on that geometry and rule 2 the self pairs the
 SRDF and the posture leave, so none of it may be taken on the plan's word: a plan whose soles
 were drawn three times larger certified a margin the real soles do not have. The robot's
-definition is the reference: its catalogue entry (:data:`robots.catalog.CATALOG`) or its robot
+definition is the reference (its files compared by content, so that a plan made in another
+checkout, naming its own copy of them, still verifies): its catalogue entry (:data:`robots.catalog.CATALOG`) or its robot
 file (read by :func:`robots.robot_file.load_robot_file`, the file's own parser; a shipped one by
 name from :data:`robots.paths.ROBOT_FILES`). A limb the definition gives as a bare frame touches
 with the URDF's collision sphere on that frame (the one containing the frame's origin), found
@@ -79,10 +80,18 @@ def _frame_sphere(vm: VerifyModel, frame: str) -> tuple[np.ndarray, float]:
     return np.zeros(3), 0.0
 
 
-def _same_path(a: str | None, b: Path | None) -> bool:
+def _same_file(a: str | None, b: Path | None) -> bool:
+    """Whether the plan's file is the definition's: the same path, or the same bytes (a plan
+    made in another checkout or installation names its own copy of the robot's files)."""
     if a is None or b is None:
         return a is None and b is None
-    return Path(a).resolve() == Path(b).resolve()
+    pa, pb = Path(a), Path(b)
+    if pa.resolve() == pb.resolve():
+        return True
+    try:
+        return pa.read_bytes() == pb.read_bytes()
+    except OSError:
+        return False
 
 
 def check_definition(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None:
@@ -96,10 +105,10 @@ def check_definition(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None:
                                        "reference posture cannot be checked")
         return
     name = spec.name
-    if not _same_path(plan.urdf, spec.urdf_path()):
+    if not _same_file(plan.urdf, spec.urdf_path()):
         report.violation("model", 1.0, f"urdf: {plan.urdf} is not {name}'s "
                                        f"({spec.urdf_path()})")
-    if not _same_path(plan.srdf, spec.srdf_path()):
+    if not _same_file(plan.srdf, spec.srdf_path()):
         report.violation("model", 1.0, f"srdf: {plan.srdf} is not {name}'s "
                                        f"({spec.srdf_path()})")
     if plan.reference != spec.reference or dict(plan.reference_joints) != dict(

@@ -573,3 +573,18 @@ def test_a_plan_without_a_recorded_reference_posture_uses_the_robots(climber):
 def test_verify_plan_takes_a_plan_not_a_path():
     with pytest.raises(TypeError, match=r"Plan.load\(path\)"):
         verify_plan("plan.json")
+
+
+def test_a_copy_of_the_robots_files_is_the_robot_an_edited_one_is_not(climber, tmp_path):
+    """A plan made in another checkout names its own copy of the robot's files: the same
+    bytes verify; an edited SRDF (its disabled pairs, say) is not the robot's."""
+    import shutil
+
+    doc = four(climber)
+    srdf = tmp_path / "climber.srdf"
+    shutil.copy(doc["srdf"], srdf)
+    doc["srdf"] = str(srdf)
+    assert verify(doc).ok
+    srdf.write_text(srdf.read_text().replace("</robot>", "<!-- edited --></robot>"))
+    report = verify(doc)
+    assert report.count("model") == 1 and "srdf:" in report.tallies["model"].worst_message
