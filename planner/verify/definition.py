@@ -5,13 +5,13 @@ contact geometry (a foot sphere, a sole's corners), the frames added to the URDF
 reference posture. Rule 1 checks the contacts on that geometry and rule 2 the self pairs the
 SRDF and the posture leave, so none of it may be taken on the plan's word: a plan whose soles
 were drawn three times larger certified a margin the real soles do not have. The robot's
-definition is the reference (its files compared by content, so that a plan made in another
-checkout, naming its own copy of them, still verifies): its catalogue entry (:data:`robots.catalog.CATALOG`) or its robot
-file (read by :func:`robots.robot_file.load_robot_file`, the file's own parser; a shipped one by
-name from :data:`robots.paths.ROBOT_FILES`). A limb the definition gives as a bare frame touches
-with the URDF's collision sphere on that frame (the one containing the frame's origin), found
-here on the verifier's own model. Every difference is a ``model`` violation, and so is a
-definition that does not load.
+definition is the reference: its catalogue entry (:data:`robots.catalog.CATALOG`) or its robot
+file (read by :func:`robots.robot_file.load_robot_file`, the file's own parser; a shipped one
+by name from :data:`robots.paths.ROBOT_FILES`), its URDF and SRDF compared by content (a plan
+made in another checkout names its own copy of them). A limb the definition gives as a bare
+frame touches with the URDF's collision sphere on that frame (the one containing the frame's
+origin), found here on the verifier's own model. Every difference is a ``model`` violation,
+and so is a definition that does not load.
 """
 
 from __future__ import annotations
