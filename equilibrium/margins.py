@@ -120,7 +120,11 @@ def signed_distance(vertices: np.ndarray, x: float, y: float) -> float:
     if len(v) < 3:
         return -float(_segment_distances(x, y, v[:1], v[-1:])[0])
     n, c = _lines(v)
-    inside = bool((n[:, 0] * x + n[:, 1] * y - c).min() >= 0.0)
+    # Within the bounding box too: with its short edges left out, a polygon narrower than
+    # REPEATED_VERTEX of its extent would otherwise be an unbounded strip.
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    inside = bool((n[:, 0] * x + n[:, 1] * y - c).min() >= 0.0) and \
+        lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]
     d = float(_segment_distances(x, y, v, np.roll(v, -1, axis=0)).min())
     return d if inside else -d
 

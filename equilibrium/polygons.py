@@ -378,7 +378,10 @@ def points_in_convex_polygon(points: np.ndarray, vertices: np.ndarray,
     rel_x = points[:, None, 0] - a[None, :, 0]
     rel_y = points[:, None, 1] - a[None, :, 1]
     dist = (edge[None, :, 0] * rel_y - edge[None, :, 1] * rel_x) / length[None, :]
-    return np.all(dist >= -tolerance, axis=1)
+    # The bounding box too: short edges left out, a sliver would be an unbounded strip.
+    lo, hi = vertices.min(axis=0) - tolerance, vertices.max(axis=0) + tolerance
+    boxed = np.all((points >= lo) & (points <= hi), axis=1)
+    return np.all(dist >= -tolerance, axis=1) & boxed
 
 
 def distance_to_segment(points: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:

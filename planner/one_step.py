@@ -142,7 +142,8 @@ def closure_constraint(kin: StanceKinematics, x: np.ndarray,
                        profile: StageProfile | None = None):
     """The stance's closure as an ``ompl.base.Constraint`` on planner coordinates: a largest
     independent set of its rows at x (:func:`robots.independent_rows`; all of them unless the
-    stance constrains the robot redundantly, which OMPL's atlas cannot chart). Calls are
+    stance constrains the robot redundantly, which OMPL's atlas cannot chart; then its
+    ``reduced`` is true, and the path's states are projected back onto every row). Calls are
     charged to ``profile``'s ``ompl_closure`` stage."""
     ob, _, _ = _ompl()
     rows = independent_rows(kin.jacobian(x))
@@ -151,6 +152,10 @@ def closure_constraint(kin: StanceKinematics, x: np.ndarray,
     stage = profile if profile is not None else StageProfile()
 
     class Closure(ob.Constraint):  # type: ignore[name-defined]
+        reduced = not whole
+        """Rows were dropped: OMPL's states may leave the full closure (the rank need not
+        be constant), so :func:`plan_one_step` projects them back onto it."""
+
         def __init__(self) -> None:
             super().__init__(n, len(rows), CONSTRAINT_TOLERANCE)
 
@@ -259,6 +264,17 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
         states = [np.array([path.getState(k)[i] for i in idx])
                   for k in range(path.getStateCount())]
         states[0], states[-1] = np.asarray(x_start, dtype=float), np.asarray(x_goal, dtype=float)
+        if constraint.reduced:
+            from robots import project_to_manifold
+
+            with Stage(profile, "projection"):
+                for k in range(1, len(states) - 1):
+                    res = project_to_manifold(kin, states[k], tolerance=CONSTRAINT_TOLERANCE)
+                    if not res.success or float(np.max(np.abs(res.x - states[k]))) > resolution:
+                        return OneStepResult(None, time.perf_counter() - start,
+                                             validity.stats.checks - checks0,
+                                             "path left the stance's full closure")
+                    states[k] = res.x
         with Stage(profile, "projection"):
             dense = densify(kin, states, resolution)
         if dense is None or not all(validity(x) for x in dense[1:-1]):

@@ -272,11 +272,13 @@ def independent_rows(J: np.ndarray, tolerance: float = RANK_TOLERANCE) -> np.nda
 
     A stance can constrain a robot redundantly: Solo-8's legs have no sideways joint, so with
     four feet down their four lateral constraints act on the base's three sideways freedoms,
-    and on the manifold (holds in line) the Jacobian has rank 11 of 12. OMPL's atlas needs a
+    and on the manifold (holds in line) the Jacobian has rank 10 of 12. OMPL's atlas needs a
     full-rank constraint (its chart is the Jacobian's kernel, of dimension n − codimension).
-    Where the rank is constant near the manifold the dropped rows vanish wherever the kept ones
-    do, so the reduced constraint describes the same manifold. Rows are picked by QR with column
-    pivoting of Jᵀ; the rank counts singular values above ``tolerance`` × the largest."""
+    The kept rows describe a manifold that contains the stance's; they describe the same one
+    only where the rank is constant, which it need not be (Solo-8's is 11 near its in-line
+    postures), so a caller that plans on them projects the result back onto every row
+    (:func:`planner.plan_one_step` does). Rows are picked by QR with column pivoting of Jᵀ; the
+    rank counts singular values above ``tolerance`` × the largest."""
     import scipy.linalg
 
     if J.size == 0:

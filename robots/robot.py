@@ -64,6 +64,7 @@ class Robot:
         for name, (parent, offset) in spec.extra_frames.items():
             add_contact_frame(self.model, name, parent, offset)
         self.data = self.model.createData()
+        self._nx = self.model.nq - 1  # planner coordinates: 6 for the base, then the joints
         self.contact_geometry: dict[str, ContactGeometry] = {}
         self.limbs: dict[str, str] = {}
         self.limb_frames: dict[str, int] = {}
@@ -278,7 +279,7 @@ class Robot:
 
     def to_q(self, x: np.ndarray) -> np.ndarray:
         """Planner coordinates x = (p, r, joints) → Pinocchio configuration q."""
-        if len(x) != self.n_coordinates:
+        if len(x) != self._nx:
             raise InvalidConfiguration(f"{self.name}: planner coordinates have "
                                        f"{self.n_coordinates} entries (base position, rotation "
                                        f"vector, {self.n_joints} joints), got {len(x)}")
@@ -336,9 +337,6 @@ def add_contact_frame(model: pin.Model, name: str, parent: str,
 
 
 _CACHE: dict[str, Robot] = {}
-
-
-"""Robot files shipped with stanceplan (``NAME.toml``), loaded by name like the catalogue."""
 
 
 def available() -> list[str]:

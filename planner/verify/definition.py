@@ -44,24 +44,31 @@ def _definition(name: str):
     raise LookupError(f"no catalogued robot or robot file {name!r}")
 
 
-def with_recorded_reference(plan: Plan, report: VerifyReport) -> Plan:
-    """``plan``, with its robot's reference posture when it records none (files written
-    before plans recorded it): the self pairs in contact are judged at the robot's posture,
-    not at the neutral one; noted in ``report``."""
+def with_definition_files(plan: Plan, report: VerifyReport) -> Plan:
+    """``plan`` as the model is rebuilt from it: the robot's own URDF and SRDF files when the
+    plan's have the same content, and always its package folders (meshes are looked up there,
+    and a copied URDF's relative mesh paths would otherwise resolve next to the copy); the
+    robot's reference posture when the plan records none (files written before plans recorded
+    it: the self pairs in contact are then judged at the robot's posture, not the neutral
+    one; noted). :func:`check_definition` compares the plan as written."""
     import dataclasses
 
-    if plan.reference is not None or plan.reference_joints:
-        return plan
     try:
         spec = _definition(plan.robot)
     except (LookupError, OSError, ValueError):
         return plan  # check_definition reports it
-    if spec.reference is None and not spec.reference_joints:
-        return plan
-    report.notes.append(f"reference posture: not recorded in the plan; {spec.name}'s "
-                        f"({spec.reference or 'neutral'}) used")
-    return dataclasses.replace(plan, reference=spec.reference,
-                               reference_joints=dict(spec.reference_joints))
+    changes: dict = {"package_dirs": list(spec.package_dirs())}
+    if _same_file(plan.urdf, spec.urdf_path()):
+        changes["urdf"] = str(spec.urdf_path())
+    srdf = spec.srdf_path()
+    if srdf is not None and _same_file(plan.srdf, srdf):
+        changes["srdf"] = str(srdf)
+    if plan.reference is None and not plan.reference_joints and (
+            spec.reference is not None or spec.reference_joints):
+        report.notes.append(f"reference posture: not recorded in the plan; {spec.name}'s "
+                            f"({spec.reference or 'neutral'}) used")
+        changes.update(reference=spec.reference, reference_joints=dict(spec.reference_joints))
+    return dataclasses.replace(plan, **changes)
 
 
 def _frame_sphere(vm: VerifyModel, frame: str) -> tuple[np.ndarray, float]:
@@ -111,8 +118,9 @@ def check_definition(plan: Plan, vm: VerifyModel, report: VerifyReport) -> None:
     if not _same_file(plan.srdf, spec.srdf_path()):
         report.violation("model", 1.0, f"srdf: {plan.srdf} is not {name}'s "
                                        f"({spec.srdf_path()})")
-    if plan.reference != spec.reference or dict(plan.reference_joints) != dict(
-            spec.reference_joints):
+    recorded = plan.reference is not None or bool(plan.reference_joints)  # else the robot's
+    if recorded and (plan.reference != spec.reference or dict(plan.reference_joints) != dict(
+            spec.reference_joints)):
         report.violation("model", 1.0, f"reference posture: {plan.reference!r} "
                                        f"{dict(plan.reference_joints)} is not {name}'s "
                                        f"({spec.reference!r} {dict(spec.reference_joints)})")

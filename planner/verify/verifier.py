@@ -23,7 +23,7 @@ from robots.physical_rules import (
 
 from ..plan import Plan, configuration_distance
 from .contacts import HoldGeometry, contact_errors, feature
-from .definition import check_definition, with_recorded_reference
+from .definition import check_definition, with_definition_files
 from .equilibrium_check import (
     ContactPoints,
     Equilibrium,
@@ -97,10 +97,11 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
         raise TypeError(f"verify_plan takes a planner.Plan (Plan.load(path)), got "
                         f"{type(plan).__name__}")
     report = VerifyReport()
-    plan = with_recorded_reference(plan, report)
+    written = plan
+    plan = with_definition_files(plan, report)
     vm = build_model(plan)
-    check_definition(plan, vm, report)
-    check_world(plan, world, report)
+    check_definition(written, vm, report)
+    check_world(written, world, report)
     _check_plan_level(plan, vm, report)
     if vm.dropped_pairs:
         report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "

@@ -342,3 +342,15 @@ def test_polygon_lookup_margin_is_the_exact_erosion():
     pts = np.array([[0.5, 0.5], [0.2, 0.5], [0.1, 0.1], [2.0, 2.0]])
     assert lookup.contains_many(pts, margin=0.15).tolist() == [True, True, False, False]
     assert not PolygonLookup(square[:2]).contains((0.5, 0.0), margin=0.01)
+
+
+def test_a_sliver_narrower_than_a_repeated_vertex_stays_bounded():
+    """Its two end edges are shorter than REPEATED_VERTEX of its extent and left out of the
+    line tests: the bounding box keeps the points beyond its ends outside."""
+    from equilibrium import points_in_convex_polygon
+
+    sliver = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1e-10], [0.0, 1e-10]])
+    assert signed_distance(sliver, 2.0, 5e-11) == pytest.approx(-1.0)
+    assert signed_distance(sliver, 0.5, 5e-11) == pytest.approx(5e-11)
+    assert not points_in_convex_polygon(np.array([[5.0, 5e-11]]), sliver)[0]
+    assert points_in_convex_polygon(np.array([[0.5, 5e-11]]), sliver)[0]
