@@ -70,11 +70,13 @@ def assemble_plan(robot: Robot, terrain: Terrain,
 
 def scenario_world(scenario) -> dict:
     """A scenario's world in the plan file's form: its name, robot (as a plan records it),
-    holds, boxes and start stance, for ``verify_plan(plan, world)``
-    (:mod:`planner.verify.world`)."""
+    holds, boxes, start stance, goal and each listed limb's allowed holds, for
+    ``verify_plan(plan, world)`` (:mod:`planner.verify.world`)."""
     terrain = scenario.terrain
     return {"name": scenario.name, "robot": scenario.robot_name,
             "holds": [h.to_dict() for h in terrain.holds],
             "boxes": [b.to_dict() for b in terrain.boxes],
-            "start": [{"limb": k, "hold": v} for k, v in sorted(scenario.start_stance.items())]}
+            "start": [{"limb": k, "hold": v} for k, v in sorted(scenario.start_stance.items())],
+            "goal": scenario.goal.to_dict(),
+            "limb_holds": {limb: sorted(holds) for limb, holds in scenario.limb_holds.items()}}
 

@@ -186,6 +186,13 @@ class SearchStats:
     swing_waypoint_paths: int = 0
     swing_line_paths: int = 0
     """Swings whose flight went along the task-space segment (no OMPL)."""
+    fallbacks_tried: int = 0
+    """Swings that ran the quick end-to-end OMPL fallback (:meth:`StancePlanner._swing`)."""
+    fallbacks_found: int = 0
+    """... and those it found a path for."""
+    fallbacks_skipped: int = 0
+    """Fallbacks not run, drawn against their success rate so far
+    (:meth:`StancePlanner._fallback_worth_trying`)."""
     placements_unapproached: int = 0
     """Placements of a free limb given up with no path from above the hold (no quick
     fallback: :meth:`StancePlanner._swing`)."""
@@ -353,7 +360,8 @@ class StancePlanner(TransitionSampling):
         portfolio's whole 0.8 s (a quarter of climber-traverse's and talos-stairs' planning
         time). With RRTConnect's 0.2 s alone, side by side on seeds 1-10 of both, the summed
         planning time fell from 174 to 100 s (climber-traverse) and from 170 to 109 s
-        (talos-stairs), all found (docs/NOTES.md, session 10)."""
+        (talos-stairs), all found (docs/NOTES.md, session 10). The fallback itself runs only
+        as often as it has found paths in this search (:meth:`_fallback_worth_trying`)."""
         validity, kin = self.validity(contacts), self.kinematics(contacts)
         t0 = time.perf_counter()
         direct = plan_one_step(kin, validity, a, b, resolution=self.settings.resolution,
@@ -403,7 +411,27 @@ class StancePlanner(TransitionSampling):
         if lift_off is None:
             self.stats.placements_unapproached += 1
             return None
-        return self._one_step(contacts, a, b, deadline, quick=True)
+        if not self._fallback_worth_trying():
+            self.stats.fallbacks_skipped += 1
+            return None
+        self.stats.fallbacks_tried += 1
+        fallback = self._one_step(contacts, a, b, deadline, quick=True)
+        self.stats.fallbacks_found += fallback is not None
+        return fallback
+
+    def _fallback_worth_trying(self) -> bool:
+        """Whether a swing runs the quick end-to-end fallback (:meth:`_swing`): drawn with
+        the probability that it succeeds, estimated from this search's own fallbacks so far
+        (Laplace's rule, (found + 1)/(tried + 2): the first one at even odds).
+
+        Its success rate is the robot's and the terrain's: on climber-traverse seeds 1–4, 9
+        of 21 fallbacks found a path; on talos-stairs seeds 1–8, 4 of 79, each failure
+        costing the first planner's whole budget (0.2 s), 17 % of those searches' time
+        (docs/NOTES.md, session 23). A fallback that rarely works is mostly skipped, one
+        that works as often as not mostly run, with no constant tuned to either: a skipped
+        fallback is a transition failed, which the search replaces by another."""
+        s = self.stats
+        return bool(self.rng.random() < (s.fallbacks_found + 1) / (s.fallbacks_tried + 2))
 
     # ------------------------------------------------------------------ the goal
     def _approach_goal(self, node: _Node, deadline: float) -> _Node | None:

@@ -161,7 +161,16 @@ def find_start_configuration(scenario: Scenario, *, seed: int = 0, attempts: int
             if last.cm_in_region:
                 break
             if target is None:
-                target = _inward_target(cache, np.array(last.cm[:2]))
+                try:
+                    target = _inward_target(cache, np.array(last.cm[:2]))
+                except NoFeasibleConfiguration as exn:
+                    stance = ", ".join(f"{limb} on {scenario.terrain.hold(h).name or h}"
+                                       for limb, h in scenario.start_stance.items())
+                    raise NoFeasibleConfiguration(
+                        f"{scenario.name}: no feasible start configuration: the start stance "
+                        f"({stance}) has an empty support region: no CM position is in static "
+                        "equilibrium on those holds, with their normals and friction",
+                        reason=exn.reason) from None
             x0 = res.x
     reason = "; ".join(last.reasons()) if last else _unreachable(kin, closest)
     raise NoFeasibleConfiguration(f"{scenario.name}: no feasible start configuration found "

@@ -320,6 +320,41 @@ def _ledge(hold: np.ndarray, normal: np.ndarray, wall_normal: np.ndarray, protru
     return Box(tuple(centre), (2 * half_x, size, depth), _rotation_vector(frame), name=name)
 
 
+def _number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value)
+
+
+def _check_lengths(**lengths: object) -> None:
+    """Each option a finite number > 0 (m), else a :class:`TerrainError` naming it."""
+    for label, value in lengths.items():
+        if not (_number(value) and value > 0):  # type: ignore[operator]
+            raise TerrainError(f"{label} must be a number > 0 (m), got {value!r}",
+                               field=label, value=value)
+
+
+def _check_between(label: str, value: object, low: float, high: float, unit: str,
+                   closed: bool = True) -> None:
+    """The option a finite number in [low, high] (``closed``) or (low, high), else a
+    :class:`TerrainError` naming it."""
+    inside = _number(value) and ((low <= value <= high) if closed  # type: ignore[operator]
+                                 else (low < value < high))  # type: ignore[operator]
+    if not inside:
+        bounds = f"[{low:g}, {high:g}]" if closed else f"({low:g}, {high:g})"
+        raise TerrainError(f"{label} must be a number in {bounds} ({unit}), got {value!r}",
+                           field=label, value=value)
+
+
+def _check_range(label: str, value: object, low: float, high: float, unit: str) -> None:
+    """The option a pair [lo, hi] with low ≤ lo ≤ hi ≤ high (a uniform draw's bounds), else a
+    :class:`TerrainError` naming it."""
+    ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(map(_number, value)) \
+        and low <= value[0] <= value[1] <= high
+    if not ok:
+        raise TerrainError(f"{label} must be [lo, hi] with {low:g} ≤ lo ≤ hi ≤ {high:g} "
+                           f"({unit}), got {value!r}", field=label, value=value)
+
+
 def climbing_wall(seed: int = 0, *, width: float = 1.2, height: float = 3.0,
                   steepness_deg: float = 80.0, spacing: float = 0.25,
                   ledge_deg: tuple[float, float] = (45.0, 80.0),
@@ -341,6 +376,11 @@ def climbing_wall(seed: int = 0, *, width: float = 1.2, height: float = 3.0,
     if not (math.isfinite(ledge_size) and ledge_size > 0):
         raise TerrainError(f"ledge_size must be > 0 (m), got {ledge_size!r}",
                            field="ledge_size", value=ledge_size)
+    _check_lengths(width=width, height=height, spacing=spacing)
+    _check_between("steepness_deg", steepness_deg, 0.0, 180.0, "degrees", closed=False)
+    _check_range("ledge_deg", ledge_deg, 0.0, 90.0, "degrees")
+    _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
+    _check_between("jitter", jitter, 0.0, 0.5 * spacing, "m, at most half the spacing")
     rng = np.random.default_rng(seed)
     lean = math.radians(90.0 - steepness_deg)
     wall_n = np.array([math.cos(lean), 0.0, math.sin(lean)])  # outward, tilted up
@@ -377,6 +417,11 @@ def rough_slope(seed: int = 0, *, slope_deg: float = 25.0, length: float = 3.0,
 
     Normals lean up to ``roughness_deg`` away from the slope's; heights vary by ``bumps``.
     """
+    _check_lengths(length=length, width=width, spacing=spacing)
+    _check_between("slope_deg", slope_deg, -90.0, 90.0, "degrees", closed=False)
+    _check_between("roughness_deg", roughness_deg, 0.0, 90.0, "degrees", closed=False)
+    _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
+    _check_between("bumps", bumps, 0.0, math.inf, "m")
     rng = np.random.default_rng(seed)
     a = math.radians(slope_deg)
     n0 = np.array([-math.sin(a), 0.0, math.cos(a)])
@@ -400,6 +445,8 @@ def rough_slope(seed: int = 0, *, slope_deg: float = 25.0, length: float = 3.0,
 def chimney(seed: int = 0, *, gap: float = 0.7, height: float = 2.5, spacing: float = 0.25,
             friction: tuple[float, float] = (0.8, 1.1)) -> Terrain:
     """Two facing vertical walls at x = ±gap/2 with holds on both (normals towards the gap)."""
+    _check_lengths(gap=gap, height=height, spacing=spacing)
+    _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
     rng = np.random.default_rng(seed)
     holds = []
     for sign, label in ((-1.0, "L"), (1.0, "R")):
@@ -419,6 +466,8 @@ def chimney(seed: int = 0, *, gap: float = 0.7, height: float = 2.5, spacing: fl
 def flat_ground(seed: int = 0, *, length: float = 3.0, width: float = 1.2,
                 spacing: float = 0.15, friction: float = 0.7) -> Terrain:
     """Level ground with footholds on a jittered grid (normals +z)."""
+    _check_lengths(length=length, width=width, spacing=spacing)
+    _check_between("friction", friction, 0.0, math.inf, "Coulomb coefficient")
     rng = np.random.default_rng(seed)
     holds = []
     for i in range(int(length / spacing) + 1):
@@ -484,6 +533,8 @@ def stairs(seed: int = 0, *, steps: int = 3, rise: float = 0.15, run: float = 0.
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
             raise TerrainError(f"{label} must be a number > {low:g} (m), got {value!r}",
                                field=label, value=value)
+    _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
+    _check_between("rail_friction", rail_friction, 0.0, math.inf, "Coulomb coefficient")
     if not (0.0 <= foothold_jitter < foothold_spacing / 2 and 2 * (inset + foothold_jitter) < run):
         raise TerrainError(f"foothold_jitter must be in [0, foothold_spacing/2) and leave room on "
                            f"a tread, got {foothold_jitter!r}", field="foothold_jitter",
@@ -561,6 +612,7 @@ def stepping_stones(seed: int = 0, *, length: float = 2.0, width: float = 0.8,
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
             raise TerrainError(f"{label} must be a number > {low:g} (m), got {value!r}",
                                field=label, value=value)
+    _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
     if not (isinstance(height_jitter, (int, float)) and 0.0 <= height_jitter < pit_depth):
         raise TerrainError(f"height_jitter must be in [0, pit_depth) (m), got {height_jitter!r}",
                            field="height_jitter", value=height_jitter)

@@ -159,6 +159,28 @@ class TerrainBoxes:
             out = np.maximum(out, -(outside + inside))
         return out
 
+    def inside_depth(self, points: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`depth` where it is positive (the point inside a box: its depth in the deepest
+        one), ≤ 0 elsewhere (there not minus a distance): what a test for depth above a
+        threshold ≥ 0 needs, with every selected box in one array pass and no distances
+        outside the boxes."""
+        index = np.arange(len(self.centers)) if which is None else np.flatnonzero(which)
+        if not len(index):
+            return np.full(len(points), -np.inf)
+        R, c, h = self.rotations[index], self.centers[index], self.halves[index]
+        offset = np.einsum("kj,kji->ki", c, R)  # (points − c) R = points R − c R
+        local = np.abs(points @ R - offset[:, None, :]) - h[:, None, :]  # k × n × 3
+        return -np.min(np.max(local, axis=2), axis=0)
+
+    def signed_distances(self, points: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """Signed distance (m) of each point to each box selected by the boolean mask
+        ``which`` (selected boxes × points; negative inside)."""
+        index = np.flatnonzero(which)
+        R, c, h = self.rotations[index], self.centers[index], self.halves[index]
+        local = np.abs(points @ R - np.einsum("kj,kji->ki", c, R)[:, None, :]) - h[:, None, :]
+        return (np.linalg.norm(np.maximum(local, 0.0), axis=2)
+                + np.minimum(local.max(axis=2), 0.0))
+
     def signed_distance(self, point: np.ndarray) -> np.ndarray:
         """Signed distance (m) of one point to each box (negative inside)."""
         local = np.abs(np.einsum("kji,kj->ki", self.rotations, point - self.centers)) - self.halves
@@ -166,40 +188,69 @@ class TerrainBoxes:
                 + np.minimum(local.max(axis=1), 0.0))
 
 
+CLUSTER_CELLS_PER_RADIUS: int = 4
+"""A geometry's samples are grouped in cubic cells of its bounding radius / this
+(dimensionless): each cell's samples, with their own bounding sphere, are tested against a box
+only when that sphere reaches it (:func:`deep_samples`)."""
+
+
 @dataclass(frozen=True)
 class SampledGeometry:
-    """Surface samples of one geometry (n × 3, its frame, m) and their bounding sphere."""
+    """Surface samples of one geometry (n × 3, its frame, m), their bounding sphere, and the
+    samples grouped in cells (:data:`CLUSTER_CELLS_PER_RADIUS`), each with its bounding
+    sphere (``cluster_centres`` m × 3, ``cluster_radii`` m, ``cluster_members``: indices)."""
 
     points: np.ndarray
     centre: np.ndarray
     radius: float
+    cluster_centres: np.ndarray
+    cluster_radii: np.ndarray
+    cluster_members: tuple[np.ndarray, ...]
 
     @classmethod
     def of(cls, points: np.ndarray) -> SampledGeometry:
-        """Wrap samples with their bounding sphere (about their mean)."""
+        """Wrap samples with their bounding sphere (about their mean) and their cells."""
         if len(points) == 0:
-            return cls(points, np.zeros(3), 0.0)
+            return cls(points, np.zeros(3), 0.0, np.zeros((0, 3)), np.zeros(0), ())
         centre = points.mean(axis=0)
-        return cls(points, centre, float(np.max(np.linalg.norm(points - centre, axis=1))))
+        radius = float(np.max(np.linalg.norm(points - centre, axis=1)))
+        cell = max(radius / CLUSTER_CELLS_PER_RADIUS, 1e-9)
+        keys = np.floor((points - points.min(axis=0)) / cell).astype(np.int64)
+        _, label = np.unique(keys, axis=0, return_inverse=True)
+        label = label.ravel()
+        order = np.argsort(label, kind="stable")
+        bounds = np.flatnonzero(np.diff(label[order])) + 1
+        members = tuple(np.split(order, bounds))
+        centres = np.array([points[m].mean(axis=0) for m in members])
+        radii = np.array([float(np.max(np.linalg.norm(points[m] - c, axis=1)))
+                          for m, c in zip(members, centres, strict=True)])
+        return cls(points, centre, radius, centres, radii, members)
 
 
 def deep_samples(geometries: list[SampledGeometry], placements: list[pin.SE3],
                  terrain: TerrainBoxes, threshold: float) -> tuple[np.ndarray, np.ndarray]:
     """World samples deeper than ``threshold`` (m) in the terrain, and their depths. A
     geometry whose bounding sphere is outside a box (exactly: the box's signed distance to the
-    sphere's centre exceeds its radius) is not tested against that box."""
+    sphere's centre exceeds its radius and |threshold|) is not tested against that box, nor
+    are the samples of a cell whose own sphere is outside every box left."""
     found_p, found_d = [], []
     if len(terrain.centers) == 0:
         return np.zeros((0, 3)), np.zeros(0)
+    reach = abs(threshold)
     for g, M in zip(geometries, placements, strict=True):
         if len(g.points) == 0:
             continue
         R, t = M.rotation, M.translation
-        near = terrain.signed_distance(R @ g.centre + t) <= g.radius + threshold
+        near = terrain.signed_distance(R @ g.centre + t) <= g.radius + reach
         if not np.any(near):
             continue
-        world = g.points @ R.T + t
-        depth = terrain.depth(world, near)
+        cells = terrain.signed_distances(g.cluster_centres @ R.T + t, near)  # boxes × cells
+        hit = np.flatnonzero(np.any(cells <= g.cluster_radii + reach, axis=0))
+        if not len(hit):
+            continue
+        index = np.concatenate([g.cluster_members[c] for c in hit])
+        world = g.points[index] @ R.T + t
+        depth = terrain.inside_depth(world, near) if threshold >= 0 else terrain.depth(world, near)
         deep = depth > threshold
         if np.any(deep):
             found_p.append(world[deep])

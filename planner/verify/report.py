@@ -45,7 +45,8 @@ KINDS: dict[str, tuple[str, str]] = {
                "contact forces and joint torques, plans made with torque limits"),
     "solver failure": ("SOCPs", "Clarabel status other than solved or primal infeasible"),
     "model": ("", "the robot's own definition, every geometry sampled, gravity along -z"),
-    "scenario": ("", "the plan's robot, holds, boxes and start are the scenario's"),
+    "scenario": ("", "the plan's robot, holds, boxes and start are the scenario's; it ends at "
+                     "the goal, each limb on holds [limb_holds] allows"),
 }
 """Kinds of violation → (unit of their worst value, the rule and tolerance), for
 :meth:`VerifyReport.lines`."""
@@ -154,7 +155,8 @@ class VerifyReport:
                 out.append(f"{kind}: not checked ({self.skipped[kind]})")
             elif t.count:
                 plural = "violation" if t.count == 1 else "violations"
-                out.append(f"{kind}: {t.count} {plural}, worst {t.worst:.3g} {unit} ({rule}): "
+                worst = f"{t.worst:.3g} {unit}".rstrip()
+                out.append(f"{kind}: {t.count} {plural}, worst {worst} ({rule}): "
                            f"{t.worst_message}")
             elif kind in MEASURED:
                 out.append(f"{kind}: ok, largest {t.largest_seen:.3g} {unit} ({rule})")

@@ -43,7 +43,7 @@ from .penetration import (
 )
 from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
 from .torques import TorqueAnswer, TorqueChecker, TorquePoint
-from .world import check_world
+from .world import check_goal, check_world
 
 GRAVITY_DIRECTION_TOLERANCE: float = 1e-9
 """Largest horizontal part (relative, dimensionless) of the plan's gravity vector."""
@@ -161,7 +161,19 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
             _check_configuration(plan, vm, report, holds, terrain, samples, shapes, contacts,
                                  q, where, weight, certificate_ring, torques)
         previous_end = step.path[-1]
+    check_goal(written, world, _final_com(plan, vm), report)
     return report
+
+
+def _final_com(plan: Plan, vm: VerifyModel) -> np.ndarray | None:
+    """The CM (m) of the plan's last configuration by verify's model (``None`` without one)."""
+    if not plan.steps or not len(plan.steps[-1].path):
+        return None
+    q = np.array(plan.steps[-1].path[-1], dtype=float)
+    if len(q) != vm.model.nq:
+        return None
+    q[3:7] /= np.linalg.norm(q[3:7])
+    return np.array(pin.centerOfMass(vm.model, vm.model.createData(), q))
 
 
 def _torque_checker(plan: Plan, vm: VerifyModel, holds: list[HoldGeometry],

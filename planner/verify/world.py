@@ -5,7 +5,10 @@ and the start stance, and ``verify`` checks the motion in that world. On its own
 tell a world edited after planning (holds raised off the slope with the robot, the boxes
 removed) from the scenario's. Given the scenario's world (:func:`planner.scenario_world`: the
 scenario's robot, holds, boxes and start in the plan file's form), every difference is a
-``scenario`` violation; without one the kind is reported as not checked.
+``scenario`` violation; without one the kind is reported as not checked. The plan must also
+end at the scenario's goal (the limb on the goal hold in the last stance, or the CM of the
+last configuration, computed by ``verify``'s own model, in the goal box) and keep each limb to
+the holds ``[limb_holds]`` allows it (:func:`check_goal`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from typing import Any
+
+import numpy as np
 
 from ..plan import Plan
 from .report import VerifyReport
@@ -65,7 +70,42 @@ def check_world(plan: Plan, world: Mapping[str, Any] | None, report: VerifyRepor
     for key in ("robot", "holds", "boxes", "start"):
         where = _differs(ours[key], theirs[key])
         if where is not None:
-            report.violation("scenario", 1.0, f"{key}{where}: the plan's {key} is not "
-                                              f"{name}'s")
+            report.violation("scenario", 1.0, f"{key}{where}: not {name}'s {key}")
         else:
             report.measure("scenario", 0.0)
+
+
+def check_goal(plan: Plan, world: Mapping[str, Any] | None, final_com: np.ndarray | None,
+               report: VerifyReport) -> None:
+    """The plan's end against ``world``'s ``goal`` and its stances against its ``limb_holds``
+    (either key may be absent: a world written before they were). ``final_com``: the CM (m)
+    of the plan's last configuration, or ``None`` when it could not be computed."""
+    if world is None:
+        return
+    name = world.get("name", "the scenario")
+    goal = world.get("goal")
+    if goal is not None:
+        last = plan.stances[plan.steps[-1].stance] if plan.steps else []
+        if "limb" in goal:
+            reached = any(str(c["limb"]) == goal["limb"] and int(c["hold"]) == int(goal["hold"])
+                          for c in last)
+            why = f"goal: the last stance does not have {goal['limb']} on hold {goal['hold']}"
+        else:
+            low = np.asarray(goal["cm_min"], dtype=float) - WORLD_TOLERANCE
+            high = np.asarray(goal["cm_max"], dtype=float) + WORLD_TOLERANCE
+            reached = final_com is not None and bool(np.all(final_com >= low)
+                                                      and np.all(final_com <= high))
+            at = "unknown" if final_com is None else np.round(final_com, 4).tolist()
+            why = f"goal: the plan ends with the CM at {at}, outside {name}'s goal box"
+        if reached:
+            report.measure("scenario", 0.0)
+        else:
+            report.violation("scenario", 1.0, why)
+    allowed = world.get("limb_holds") or {}
+    for i, step in enumerate(plan.steps):
+        for c in plan.stances[step.stance]:
+            limb, hold = str(c["limb"]), int(c["hold"])
+            if limb in allowed and hold not in allowed[limb]:
+                report.violation("scenario", 1.0, f"limb_holds: step {i} puts {limb} on hold "
+                                                  f"{hold}, which {name} does not allow it")
+                return

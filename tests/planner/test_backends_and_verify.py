@@ -216,3 +216,25 @@ def test_verify_against_the_scenario_catches_an_edited_world(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "scenario: 1 violation" in out and "boxes (0 entries, not" in out
     assert main(["verify", str(path), "--scenario", "no-such-scenario"]) == 2
+    # A plan cut short of the goal, and one whose limbs use holds the scenario does not
+    # allow them: consistent plans of the scenario's world, which --scenario refuses.
+    world = scenario_world(sc)
+    doc = plan.to_dict()
+    doc["steps"] = doc["steps"][:2]
+    short = Plan.from_dict(json.loads(json.dumps(doc)))
+    assert verify_plan(short).ok  # a valid motion on its own
+    report = verify_plan(short, world)
+    assert report.count("scenario") == 1
+    assert "goal: the plan ends with the CM at" in report.tallies["scenario"].worst_message
+    limb, hold = next((c["limb"], c["hold"]) for c in plan.stances[plan.steps[0].stance])
+    others = [h for h in range(len(sc.terrain.holds)) if h != hold]
+    report = verify_plan(plan, {**world, "limb_holds": {limb: others}})
+    assert report.count("scenario") == 1
+    assert f"step 0 puts {limb} on hold {hold}" in report.tallies["scenario"].worst_message
+    last = {(c["limb"], c["hold"]) for c in plan.stances[plan.steps[-1].stance]}
+    elsewhere = next(h for h in range(len(sc.terrain.holds)) if (limb, h) not in last)
+    report = verify_plan(plan, {**world, "goal": {"limb": limb, "hold": elsewhere}})
+    assert report.count("scenario") == 1
+    assert f"does not have {limb} on hold {elsewhere}" in report.tallies["scenario"].worst_message
+    at = next(iter(last))
+    assert verify_plan(plan, {**world, "goal": {"limb": at[0], "hold": at[1]}}).ok

@@ -681,6 +681,7 @@ def _swing_with_no_waypoint(monkeypatch):
     monkeypatch.setattr(search, "plan_one_step", recording)
     monkeypatch.setattr(planner, "_lift", lambda *args, **kwargs: None)
     monkeypatch.setattr(planner, "validity", lambda contacts: OnlyTheEnds())
+    monkeypatch.setattr(planner, "_fallback_worth_trying", lambda: True)  # drawn: see below
     deadline = time.perf_counter() + 60.0
     return planner, rest, limb, sc.start_stance[limb], x0, goal, deadline, calls
 
@@ -718,6 +719,33 @@ def test_a_placement_from_the_air_without_an_approach_from_above_runs_no_fallbac
     assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
     assert [c[0] for c in calls] == [False, True]  # a move: the direct path, then the fallback
     assert planner.stats.placements_unapproached == 1
+
+
+def test_the_fallback_runs_as_often_as_it_has_found_paths(monkeypatch):
+    """The quick fallback is drawn with its Laplace success rate in this search: at even odds
+    before any try, rarely after 98 failures, about half the time after 49 paths in 98; a
+    skipped fallback is a failed swing, counted."""
+    planner, rest, limb, hold, x0, goal, deadline, calls = _swing_with_no_waypoint(monkeypatch)
+    draw = type(planner)._fallback_worth_trying.__get__(planner)  # the real draw
+    stats = planner.stats
+
+    def rate(found: int, tried: int, draws: int = 4000) -> float:
+        stats.fallbacks_found, stats.fallbacks_tried = found, tried
+        return sum(draw() for _ in range(draws)) / draws
+
+    assert rate(0, 0) == pytest.approx(0.5, abs=0.05)
+    assert rate(0, 98) == pytest.approx(0.01, abs=0.01)
+    assert rate(49, 98) == pytest.approx(0.5, abs=0.05)
+    assert rate(98, 98) == pytest.approx(0.99, abs=0.01)
+    monkeypatch.setattr(planner, "_fallback_worth_trying", lambda: False)
+    calls.clear()
+    stats.fallbacks_found = stats.fallbacks_tried = stats.fallbacks_skipped = 0
+    assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
+    assert [c[0] for c in calls] == [False]  # the direct path only
+    assert (stats.fallbacks_skipped, stats.fallbacks_tried) == (1, 0)
+    monkeypatch.setattr(planner, "_fallback_worth_trying", lambda: True)
+    assert planner._swing(rest, limb, hold, hold, x0, goal, deadline) is None
+    assert (stats.fallbacks_tried, stats.fallbacks_found) == (1, 0)
 
 
 def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(monkeypatch):

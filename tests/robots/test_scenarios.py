@@ -280,6 +280,29 @@ def test_an_unreachable_start_stance_raises_a_typed_error(tmp_path):
         find_start_configuration(sc, attempts=3)
 
 
+def test_a_start_stance_with_no_equilibrium_names_the_scenario_and_its_holds(tmp_path):
+    """On a 130° overhang the climber's four ledges hold no CM position in equilibrium: the
+    error names the scenario and the stance, not only the empty region."""
+    text = """
+name = "overhang"
+robot = "climber"
+[terrain]
+generator = "climbing_wall"
+seed = 7
+options = { steepness_deg = 130.0, spacing = 0.22, jitter = 0.03, ledge_deg = [55.0, 85.0] }
+[start]
+stance = { fl = "h1_3", fr = "h1_1", hl = "h3_3", hr = "h3_1" }
+base_position = [0.3, -0.15, 0.66]
+base_rotation = [0.0, 1.4835, 0.0]
+[goal]
+cm_min = [-10.0, -10.0, 1.12]
+"""
+    sc = load_scenario(write(tmp_path, text))
+    with pytest.raises(NoFeasibleConfiguration,
+                       match=r"overhang: .*fl on h1_3.*empty support region"):
+        find_start_configuration(sc, attempts=3)
+
+
 def test_unknown_hold_index_is_typed():
     with pytest.raises(UnknownHold, match=r"indices 0\.\."):
         flat_ground(0).hold(10**6)

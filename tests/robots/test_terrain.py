@@ -311,6 +311,28 @@ def test_stairs_refuse_bad_options_with_a_terrain_error(option, value):
     assert info.value.field == option
 
 
+@pytest.mark.parametrize("generator,option,value", [
+    ("climbing_wall", "spacing", 0.0), ("climbing_wall", "width", -1.2),
+    ("climbing_wall", "steepness_deg", 180.0), ("climbing_wall", "ledge_deg", (85.0, 55.0)),
+    ("climbing_wall", "friction", (-0.5, 0.8)), ("climbing_wall", "jitter", -0.03),
+    ("climbing_wall", "jitter", 0.2),
+    ("rough_slope", "spacing", 0.0), ("rough_slope", "length", float("nan")),
+    ("rough_slope", "slope_deg", 90.0), ("rough_slope", "friction", (0.9, 0.6)),
+    ("rough_slope", "bumps", -0.01),
+    ("chimney", "spacing", -0.25), ("chimney", "gap", -0.6), ("chimney", "friction", (1.0,)),
+    ("flat_ground", "spacing", 0.0), ("flat_ground", "width", -0.8),
+    ("flat_ground", "friction", -0.1),
+    ("stairs", "friction", (-0.1, 0.5)), ("stepping_stones", "friction", (0.9, 0.7)),
+])
+def test_generators_refuse_bad_options_naming_them(generator, option, value):
+    """A generator's bad option is a TerrainError naming it (zero spacing divided by zero;
+    a reversed range reached the random generator, whose message named no option)."""
+    with pytest.raises(TerrainError) as info:
+        GENERATORS[generator](0, **{option: value})
+    assert info.value.field == option
+    assert option in str(info.value)
+
+
 def test_patch_tolerance_is_tight_enough_for_generated_patches():
     for hold in stairs(0).holds:
         off = (np.array(hold.patch) - hold.r) @ hold.nu
