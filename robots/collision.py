@@ -20,12 +20,13 @@ same placements, so a check that reports nothing costs one pass in C++:
   meshes accept;
 * a terrain pair of an active limb's end body (the body carrying its end frame and any body
   below it) is reported when a sphere is more than the surface tolerance into the box or
-  another geometry within :data:`COAL_DISTANCE_TOLERANCE` of it, and goes to the feature rule:
-  points sampled on the exact geometry every :data:`SAMPLE_SPACING` (mesh vertices and points
-  on the triangles; parametric points on cylinders, capsules and boxes), culled by clusters,
-  must each, when inside the box, be within the feature radius of the limb's feature (as it is
-  at q, and as the hold places it) and no deeper than the tolerance; a sphere is judged exactly
-  from its nearest box point (:meth:`CollisionChecker._sphere_verdict`).
+  another geometry within :data:`COAL_DISTANCE_TOLERANCE` of it, and goes to the feature rule
+  on its exact geometry (:meth:`CollisionChecker._exact_feature_violation`): coal's narrow
+  phase against the box shrunk by the surface and penetration tolerances says whether any
+  part is that deep, and the parts deeper than the surface tolerance must lie in cells wholly
+  within the feature radius of the limb's feature (as it is at q, and as the hold places it);
+  a sphere is judged exactly from its nearest box point
+  (:meth:`CollisionChecker._sphere_verdict`).
 
 Terrain boxes out of the robot's reach are set aside (:meth:`CollisionChecker._cull`: a bound
 on the distance from the root to any geometry, :func:`_reach`, and a centre moved only when the
@@ -54,6 +55,7 @@ import pinocchio as pin
 from .contact_model import ContactGeometry
 from .physical_rules import (
     CONTACT_TOLERANCE,
+    FEATURE_LOCATION_RESOLUTION,
     FEATURE_RADIUS,
     PENETRATION_TOLERANCE,
     SOLE_TILT_TOLERANCE,
@@ -77,9 +79,14 @@ COAL_DISTANCE_TOLERANCE: float = 1e-5
 box: coal reports the pair, and the feature rule examines its samples, when they are closer
 than this (a margin over the accuracy of coal's GJK); farther apart, no sample can be inside."""
 
-CLUSTERS_PER_AXIS: int = 8
-"""A geometry's samples are grouped in grid cells of an eighth of its bounding radius (at least
-two sample spacings); a cell's bounding sphere culls its points against each box."""
+FEATURE_CELL_LIMIT: int = 4000
+"""Cells the exact feature rule examines per geometry and box (:meth:`CollisionChecker.
+_exact_feature_violation`) before it calls the pair a violation (the planner may be stricter
+than the rule, never laxer)."""
+
+_CELL_CORNERS = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)],
+                         dtype=float)
+
 
 CULL_SLACK: float = 0.1
 """Distance (m) the robot's root may move from where the terrain boxes were last culled
@@ -308,14 +315,6 @@ def surface_samples(geometry, spacing: float = SAMPLE_SPACING) -> np.ndarray:
     raise NotImplementedError(f"no surface sampling for {kind} geometries")
 
 
-def box_depth(points: np.ndarray, centre: np.ndarray, rotation: np.ndarray,
-              half: np.ndarray) -> np.ndarray:
-    """Depth (m) of each point inside a box; outside, minus its largest excess over a face
-    along the box's axes (the Chebyshev distance, at most the distance: a lower bound that
-    keeps "reaches into the box" tests conservative at a third of the cost)."""
-    return -np.max(np.abs((points - centre) @ rotation) - half, axis=1)
-
-
 def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """Distance (m) from each point to a planar convex polygon (its corners, k × 3, in order)."""
     c0 = corners[0]
@@ -331,19 +330,6 @@ def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
         s = np.clip(((flat - a) @ ab) / float(ab @ ab), 0.0, 1.0)
         edge = np.minimum(edge, np.linalg.norm(flat - a - np.outer(s, ab), axis=1))
     return np.sqrt(height ** 2 + np.where(inside, 0.0, edge) ** 2)
-
-
-def _clusters(points: np.ndarray, size: float
-              ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-    """Group points by grid cell: cell centres (mean), bounding radii, member indices."""
-    cells = np.floor(points / size).astype(np.int64)
-    _, label = np.unique(cells, axis=0, return_inverse=True)
-    label = label.ravel()
-    members = [np.flatnonzero(label == k) for k in range(int(label.max()) + 1)]
-    centres = np.array([points[m].mean(axis=0) for m in members])
-    radii = np.array([float(np.max(np.linalg.norm(points[m] - c, axis=1)))
-                      for m, c in zip(members, centres, strict=True)])
-    return centres, radii, members
 
 
 def within_polygon(local: np.ndarray, corners: np.ndarray, radius: float) -> np.ndarray:
@@ -449,7 +435,7 @@ class CollisionChecker:
         self._samples: dict[int, np.ndarray] = {}
         self._sample_radius: dict[int, float] = {}
         self._sphere_radius: dict[int, float] = {}
-        self._clusters: dict[int, tuple[np.ndarray, np.ndarray, list[np.ndarray]]] = {}
+        self._feature_shape: dict[int, tuple[coal.CollisionGeometry, np.ndarray]] = {}
         for limb, fid in robot.limb_frames.items():
             subtree = _subtree(robot, robot.model.frames[fid].parentJoint)
             self.limb_bodies[limb] = [g for g in robot_geoms
@@ -462,8 +448,10 @@ class CollisionChecker:
                 geo = exact.geometryObjects[g].geometry
                 if type(geo).__name__ == "Sphere":
                     self._sphere_radius[g] = float(geo.radius)
-                self._clusters[g] = _clusters(pts, max(
-                    2 * SAMPLE_SPACING, self._sample_radius[g] / CLUSTERS_PER_AXIS))
+                geo.computeLocalAABB()
+                low = np.array(geo.aabb_local.min_, dtype=float)
+                high = np.array(geo.aabb_local.max_, dtype=float)
+                self._feature_shape[g] = (geo, low + _CELL_CORNERS * (high - low))
         self.broadphase = BROAD_PHASE(robot.model, gm, self.geometry_data)
         self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
         self._feature_tables()
@@ -808,28 +796,78 @@ class CollisionChecker:
             passes, sphere_depth, near = verdict
             return None if passes else FeatureViolation(
                 gm.geometryObjects[g].name, self._box_names[b], sphere_depth, near)
-        cluster_centres, cluster_radii, members = self._clusters[g]
-        world_centres = cluster_centres @ M.rotation.T + M.translation
-        reach = box_depth(world_centres, self._box_centre[b], self._box_rotation[b],
-                          self._box_half[b]) + cluster_radii
-        hit = np.flatnonzero(reach > SURFACE_TOLERANCE)
-        if not len(hit):
+        return self._exact_feature_violation(limb, g, b, M, features[limb])
+
+    def _cell_touches(self, shape, tf: coal.Transform3s, b: int, lo: np.ndarray,
+                      hi: np.ndarray) -> bool:
+        """Whether ``shape`` (placed by ``tf``) touches the cell [lo, hi] of box b's frame."""
+        size = hi - lo
+        if np.any(size <= 0):
+            return False
+        R = self._box_rotation[b]
+        centre = self._box_centre[b] + R @ (0.5 * (lo + hi))
+        return coal.collide(shape, tf, coal.Box(float(size[0]), float(size[1]), float(size[2])),
+                            coal.Transform3s(R, centre), self._exact_request,
+                            coal.CollisionResult()) > 0
+
+    def _cell_near_feature(self, limb: str, holds: Sequence[Hold], corners: np.ndarray,
+                           radius: float) -> bool:
+        """Whether a cell (its 8 world corners) lies wholly within ``radius`` (m) of the
+        limb's feature on one of ``holds``: every corner is (the distance to a point or to a
+        convex polygon is convex, so its largest value over the cell is at a corner)."""
+        return any(bool(np.all(self._near_feature(limb, hold, corners, radius)))
+                   for hold in holds)
+
+    def _exact_feature_violation(self, limb: str, g: int, b: int, M: pin.SE3,
+                                 holds: Sequence[Hold]) -> FeatureViolation | None:
+        """Rule 2 on the exact geometry g (an active limb's end body) against box b: a point
+        is deeper than t in the box exactly when it lies in the box shrunk by t, so coal's
+        narrow phase against the shrunk box (from g's placed bounding box inwards) says
+        whether any part is deeper than SURFACE_TOLERANCE, or PENETRATION_TOLERANCE (a
+        violation); where a part is deep is found by halving the shrunk box into cells: a cell
+        g does not touch holds none of it, one wholly within the feature radius (less the
+        rule's FEATURE_LOCATION_RESOLUTION half-diagonal, so that ``verify``'s judgement by
+        cell centres passes whatever this passes) of the limb's feature on one of ``holds``
+        is allowed, and a touched cell at that resolution that is not is a violation.
+        Surface samples (the former test) let a box edge cross a cylinder between them: a
+        climber tibia 1.3 mm into a ledge passed (docs/NOTES.md, session 23)."""
+        shape, local_corners = self._feature_shape[g]
+        R, c, h = self._box_rotation[b], self._box_centre[b], self._box_half[b]
+        if np.any(h <= SURFACE_TOLERANCE):
             return None
-        index = np.concatenate([members[c] for c in hit])
-        pts = self._samples[g][index] @ M.rotation.T + M.translation
-        depth = box_depth(pts, self._box_centre[b], self._box_rotation[b], self._box_half[b])
-        inside = depth > SURFACE_TOLERANCE
-        if not inside.any():
+        tf = coal.Transform3s(M.rotation, M.translation)
+        local = (local_corners @ M.rotation.T + M.translation - c) @ R
+        lo = np.maximum(local.min(axis=0), -(h - SURFACE_TOLERANCE))
+        hi = np.minimum(local.max(axis=0), h - SURFACE_TOLERANCE)
+        if not self._cell_touches(shape, tf, b, lo, hi):
             return None
-        p_in, d_in = pts[inside], depth[inside]
-        ok = np.zeros(len(p_in), dtype=bool)
-        for hold in features[limb]:
-            ok |= self._near_feature(limb, hold, p_in)
-        bad = ~ok | (d_in > PENETRATION_TOLERANCE)
-        if not bad.any():
-            return None
-        return FeatureViolation(gm.geometryObjects[g].name, self._box_names[b],
-                                float(np.max(d_in[bad])), bool(ok[bad].all()))
+        name = self.geometry_model.geometryObjects[g].name
+        if np.all(h > PENETRATION_TOLERANCE) and self._cell_touches(
+                shape, tf, b, np.maximum(lo, -(h - PENETRATION_TOLERANCE)),
+                np.minimum(hi, h - PENETRATION_TOLERANCE)):
+            return FeatureViolation(name, self._box_names[b], PENETRATION_TOLERANCE, True)
+        radius = FEATURE_RADIUS - 0.5 * math.sqrt(3.0) * FEATURE_LOCATION_RESOLUTION
+        stack = [(lo, hi)]
+        cells = 0
+        while stack:
+            a, z = stack.pop()
+            cells += 1
+            if cells > FEATURE_CELL_LIMIT:
+                return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
+            if not self._cell_touches(shape, tf, b, a, z):
+                continue
+            if self._cell_near_feature(limb, holds, c + (a + _CELL_CORNERS * (z - a)) @ R.T,
+                                       radius):
+                continue
+            size = z - a
+            axis = int(np.argmax(size))
+            if size[axis] <= FEATURE_LOCATION_RESOLUTION:
+                return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
+            split = a[axis] + 0.5 * size[axis]
+            z1, a2 = z.copy(), a.copy()
+            z1[axis] = a2[axis] = split
+            stack += [(a2, z), (a, z1)]
+        return None
 
     def feature_violations(self, features: ActiveFeatures, first_only: bool = False
                            ) -> list[FeatureViolation]:

@@ -63,6 +63,12 @@ robot's geometry may touch the terrain (the foot's cap, the sole's rim)."""
 SURFACE_TOLERANCE: float = 1e-4
 """Depth (m) inside the terrain below which a point counts as on its surface, not in it."""
 
+FEATURE_LOCATION_RESOLUTION: float = 5e-4
+"""Size (m) of the cells in which the place of a part deeper than SURFACE_TOLERANCE is resolved
+(rule 2 on the exact geometry): ``verify`` judges a cell this small by its centre, so a deep part
+within FEATURE_RADIUS plus half the cell's diagonal of a feature passes; the planner requires
+its cells to lie wholly within FEATURE_RADIUS less that half-diagonal."""
+
 LIMIT_TOLERANCE: float = 1e-6
 """Largest accepted joint-limit violation (rad or m)."""
 

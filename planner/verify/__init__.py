@@ -12,9 +12,10 @@ the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame`
   the reference posture, computed here);
 * :mod:`.contacts` — rule 1: point contacts (foot spheres) and surface contacts (soles:
   tilt, corners on the hold's plane, centred and headed per ``hold_frame``, inside the patch);
-* :mod:`.penetration` — rule 2: surface samples of every collision geometry against the
-  terrain boxes, exact signed distances; only active contact features may touch (self
-  collisions with coal on the exact meshes);
+* :mod:`.exact_penetration` — rule 2: every collision geometry against the terrain boxes
+  on the exact geometry (coal's narrow phase against boxes shrunk by the depth tolerances,
+  deep parts located in cells); only active contact features may touch (self collisions with
+  coal on the exact meshes); :mod:`.penetration` holds the boxes and feature distances;
 * :mod:`.equilibrium_check` — rule 3: our own SOCP (Clarabel) at the CM and, for a margin, at
   the vertices of a polygon about it;
 * :mod:`.torques` — rule 7, for plans made with torque limits: our own SOCP of contact forces
@@ -23,8 +24,8 @@ the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame`
 * :mod:`.report` — :class:`VerifyReport`, a counter and worst value per kind of violation.
 """
 
-from .penetration import SAMPLE_SPACING
+from .exact_penetration import FEATURE_LOCATION_RESOLUTION
 from .report import KINDS, VerifyReport
 from .verifier import verify_plan
 
-__all__ = ["KINDS", "SAMPLE_SPACING", "VerifyReport", "verify_plan"]
+__all__ = ["FEATURE_LOCATION_RESOLUTION", "KINDS", "VerifyReport", "verify_plan"]

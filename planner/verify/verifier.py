@@ -11,13 +11,11 @@ import pinocchio as pin
 
 from robots.physical_rules import (
     CONTACT_TOLERANCE,
-    FEATURE_RADIUS,
     LIMIT_TOLERANCE,
     MARGIN_RELATIVE_TOLERANCE,
     MAX_CONFIGURATION_STEP,
     PENETRATION_TOLERANCE,
     SOLE_TILT_TOLERANCE,
-    SURFACE_TOLERANCE,
     TORQUE_RATIO_TOLERANCE,
 )
 
@@ -31,16 +29,9 @@ from .equilibrium_check import (
     certificate_points,
     polygon_sides,
 )
+from .exact_penetration import DEPTH_RESOLUTION, ExactTerrain
 from .model import VerifyModel, build_model
-from .penetration import (
-    SAMPLE_SPACING,
-    SampledGeometry,
-    TerrainBoxes,
-    UnsupportedGeometry,
-    deep_samples,
-    distance_to_polygon,
-    surface_samples,
-)
+from .penetration import TerrainBoxes
 from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
 from .torques import TorqueAnswer, TorqueChecker, TorquePoint
 from .world import check_goal, check_world
@@ -113,14 +104,14 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
     model, gmodel = vm.model, vm.geometry
     holds = [HoldGeometry.from_plan(h) for h in plan.holds]
     terrain = TerrainBoxes.from_plan(plan.boxes)
-    samples = []
+    bounds = []  # each geometry's bounding sphere in its frame (centre, radius, m) and box
+    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
     for obj in gmodel.geometryObjects:
-        try:
-            samples.append(SampledGeometry.of(surface_samples(obj.geometry, SAMPLE_SPACING)))
-        except UnsupportedGeometry as exn:
-            samples.append(SampledGeometry.of(np.zeros((0, 3))))
-            report.violation("model", 1.0, f"geometry {obj.name} ({exn}) cannot be sampled: "
-                                           "terrain collisions not checked for it")
+        obj.geometry.computeLocalAABB()
+        box = obj.geometry.aabb_local
+        low, high = np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
+        bounds.append((np.array(obj.geometry.aabb_center, dtype=float),
+                       float(obj.geometry.aabb_radius), low + unit * (high - low)))
     weight = vm.mass * float(np.linalg.norm(plan.gravity))
     certificate_ring = len(certificate_points(np.zeros(2), plan.margin)) - 1
     torques = _torque_checker(plan, vm, holds, report)
@@ -158,7 +149,7 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
                 else:
                     report.measure("continuity", d)
             prev = q
-            _check_configuration(plan, vm, report, holds, terrain, samples, shapes, contacts,
+            _check_configuration(plan, vm, report, holds, terrain, bounds, shapes, contacts,
                                  q, where, weight, certificate_ring, torques)
         previous_end = step.path[-1]
     check_goal(written, world, _final_com(plan, vm), report)
@@ -225,7 +216,8 @@ def _check_torques(torques: TorqueChecker, report: VerifyReport, q: np.ndarray,
 
 def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
                          holds: list[HoldGeometry], terrain: TerrainBoxes,
-                         samples: list[SampledGeometry], shapes: list[np.ndarray],
+                         bounds: list[tuple[np.ndarray, float, np.ndarray]],
+                         shapes: list[np.ndarray],
                          contacts: list[dict], q: np.ndarray, where: str, weight: float,
                          certificate_ring: int, torques: TorqueChecker | None = None) -> None:
     model, data, gmodel, gdata = vm.model, vm.data, vm.geometry, vm.geometry_data
@@ -269,30 +261,7 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         hold_of += [h] * len(pts)
     # terrain (rule 2)
     pin.updateGeometryPlacements(model, data, gmodel, gdata)
-    pts, dd = deep_samples(samples, list(gdata.oMg), terrain, SURFACE_TOLERANCE)
-    if len(pts):
-        near = np.full(len(pts), np.inf)
-        for shape in shapes:
-            dist = (np.linalg.norm(pts - shape[0], axis=1) if len(shape) == 1
-                    else distance_to_polygon(pts, shape))
-            near = np.minimum(near, dist)
-        inside = near <= FEATURE_RADIUS
-        if np.any(inside):
-            worst_in = float(np.max(dd[inside]))
-            report.worst_depth_inside_features = max(report.worst_depth_inside_features,
-                                                     worst_in)
-            if worst_in > PENETRATION_TOLERANCE:
-                report.violation("terrain penetration", worst_in,
-                                 f"{where}: a contact feature {worst_in * 1e3:.3g} mm deep "
-                                 f"in the terrain (at most {PENETRATION_TOLERANCE * 1e3:g})")
-        if np.any(~inside):
-            worst_out = float(np.max(dd[~inside]))
-            report.worst_depth_outside_features = max(report.worst_depth_outside_features,
-                                                      worst_out)
-            at = np.round(pts[~inside][np.argmax(dd[~inside])], 3).tolist()
-            report.violation("terrain penetration", worst_out,
-                             f"{where}: robot {worst_out * 1e3:.3g} mm inside the terrain "
-                             f"at {at}, away from any contact feature")
+    _check_terrain(plan, vm, report, terrain, bounds, shapes, where)
     # self collisions (rule 2): coal on the exact geometry
     if len(gmodel.collisionPairs) and pin.computeCollisions(gmodel, gdata, False):
         names = [f"{gmodel.geometryObjects[p.first].name}-{gmodel.geometryObjects[p.second].name}"
@@ -334,3 +303,56 @@ def _check_configuration(plan: Plan, vm: VerifyModel, report: VerifyReport,
         report.violation("margin", float(outside),
                          f"{where}: {outside} of {certificate_ring} points at the margin "
                          f"{plan.margin:g} m around the CM are outside the support region")
+
+
+def _check_terrain(plan: Plan, vm: VerifyModel, report: VerifyReport, terrain: TerrainBoxes,
+                   bounds: list[tuple[np.ndarray, float, np.ndarray]],
+                   shapes: list[np.ndarray], where: str) -> None:
+    """Rule 2 against the terrain at the placements of the last kinematics pass: every
+    geometry whose bounding sphere reaches a box, on the exact geometry
+    (:class:`planner.verify.exact_penetration.ExactTerrain`). At most two violations per
+    configuration, each the worst of its kind: a part deeper than PENETRATION_TOLERANCE (at a
+    feature), a part deeper than SURFACE_TOLERANCE away from every feature."""
+    if not len(terrain.centers):
+        return
+    exact = ExactTerrain(terrain)
+    gmodel, gdata = vm.geometry, vm.geometry_data
+    at_feature: tuple[float, str] | None = None
+    away: tuple[float, str] | None = None
+    for g, obj in enumerate(gmodel.geometryObjects):
+        M = gdata.oMg[g]
+        local, radius, box_corners = bounds[g]
+        centre = M.rotation @ local + M.translation
+        near = np.flatnonzero(terrain.signed_distance(centre) <= radius)
+        corners = box_corners @ M.rotation.T + M.translation if len(near) else box_corners
+        for k in near:
+            try:
+                verdict = exact.pair_verdict(obj.geometry, M, corners, int(k), shapes)
+            except RuntimeError as exn:  # a geometry type coal cannot collide with a box
+                report.violation("model", 1.0, f"geometry {obj.name}: {exn}: terrain "
+                                               "collisions not checked for it")
+                return
+            if verdict is None:
+                continue
+            box = plan.boxes[int(k)].get("name") or f"box {int(k)}"
+            if verdict.outside_depth > 0:
+                report.worst_depth_outside_features = max(report.worst_depth_outside_features,
+                                                          verdict.outside_depth)
+                if away is None or verdict.outside_depth > away[0]:
+                    at = np.round(verdict.at, 3).tolist() if verdict.at is not None else None
+                    away = (verdict.outside_depth,
+                            f"{where}: {obj.name} {verdict.outside_depth * 1e3:.3g} mm inside "
+                            f"{box} at {at}, away from any contact feature")
+            if verdict.outside_depth and verdict.depth <= verdict.outside_depth + DEPTH_RESOLUTION:
+                continue  # the deepest part is away from the features: reported as such
+            report.worst_depth_inside_features = max(report.worst_depth_inside_features,
+                                                     verdict.depth)
+            if verdict.depth > PENETRATION_TOLERANCE and (at_feature is None
+                                                          or verdict.depth > at_feature[0]):
+                at_feature = (verdict.depth,
+                              f"{where}: {obj.name} {verdict.depth * 1e3:.3g} mm inside {box} "
+                              f"(at most {PENETRATION_TOLERANCE * 1e3:g} mm, at a contact "
+                              "feature)")
+    for found in (at_feature, away):
+        if found is not None:
+            report.violation("terrain penetration", *found)

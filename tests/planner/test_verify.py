@@ -235,7 +235,10 @@ def test_sphere_centres_on_the_holds_sink_the_feet_too_deep(climber):
     report = verify(climber.plan([(0, [q])], [LIMBS], limbs=old))
     assert report.count("contact") == 0
     assert report.count("terrain penetration") >= 1
-    assert report.worst_depth_inside_features == pytest.approx(climber.radius, abs=1e-3)
+    # The deepest point, the sphere's bottom, is the feature radius (the sphere's) from the
+    # hold: where the exact check resolves places to FEATURE_LOCATION_RESOLUTION, either side.
+    deepest = max(report.worst_depth_inside_features, report.worst_depth_outside_features)
+    assert deepest == pytest.approx(climber.radius, abs=1e-3)
 
 
 def test_lift_off_and_touch_down_features_are_active_only_around_their_step(climber):

@@ -1,67 +1,76 @@
-"""The verifier's penetration test (planner.verify.penetration) against brute force: the
-cells and the broad phase skip only samples that cannot be deep in any box."""
+"""verify's exact rule 2 (planner.verify.exact_penetration) against a second formulation:
+the depth of a solid cylinder in a box from a dense grid of its interior points."""
 
 from __future__ import annotations
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from planner.verify.penetration import SampledGeometry, TerrainBoxes, deep_samples
+from planner.verify.exact_penetration import ExactTerrain
+from planner.verify.penetration import TerrainBoxes
+from robots.physical_rules import SURFACE_TOLERANCE
+
+GRID = 0.0004
+"""Spacing (m) of the cylinder's interior grid: the grid's depth is within GRID·√3/2 of the
+solid's."""
 
 
-def _boxes(rng: np.random.Generator, count: int) -> TerrainBoxes:
-    centres = rng.uniform(-0.5, 0.5, (count, 3))
-    centres[0] = 0.0
-    rotations = np.array([pin.exp3(rng.normal(0.0, 1.0, 3)) for _ in range(count)])
-    halves = rng.uniform(0.02, 0.3, (count, 3))
-    halves[0] = 0.15
-    return TerrainBoxes(centres, rotations, halves)
+def _cylinder_grid(radius: float, half: float) -> np.ndarray:
+    axis = np.arange(-radius, radius + GRID / 2, GRID)
+    x, y, z = np.meshgrid(axis, axis, np.arange(-half, half + GRID / 2, GRID), indexing="ij")
+    pts = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    return pts[np.hypot(pts[:, 0], pts[:, 1]) <= radius]
 
 
-def _brute_force(points: np.ndarray, M: pin.SE3, boxes: TerrainBoxes, threshold: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    world = points @ M.rotation.T + M.translation
-    depth = boxes.depth(world)
-    deep = depth > threshold
-    return world[deep], depth[deep]
-
-
-@pytest.mark.parametrize("seed", range(12))
-def test_deep_samples_match_brute_force(seed: int) -> None:
+@pytest.mark.parametrize("seed", range(8))
+def test_the_exact_depth_matches_a_dense_grid_of_the_solid(seed: int) -> None:
     rng = np.random.default_rng(seed)
-    boxes = _boxes(rng, int(rng.integers(1, 12)))
-    # A body's surface samples: a noisy ellipsoid shell, some inside the boxes.
-    directions = rng.normal(0.0, 1.0, (3000, 3))
-    directions /= np.linalg.norm(directions, axis=1)[:, None]
-    points = directions * rng.uniform(0.05, 0.4, 3) + rng.normal(0.0, 0.005, (3000, 3))
-    geometry = SampledGeometry.of(points)
-    assert sum(len(m) for m in geometry.cluster_members) == len(points)
-    for threshold in (1e-4, 0.0, 0.02):
-        M = pin.SE3(pin.exp3(rng.normal(0.0, 1.0, 3)), rng.uniform(-0.1, 0.1, 3))
-        got_p, got_d = deep_samples([geometry], [M], boxes, threshold)
-        want_p, want_d = _brute_force(points, M, boxes, threshold)
-        assert len(want_p) > 0  # the first box, at the origin, cuts the shell
-        order_got, order_want = np.lexsort(got_p.T), np.lexsort(want_p.T)
-        np.testing.assert_allclose(got_p[order_got], want_p[order_want], atol=1e-12)
-        np.testing.assert_allclose(got_d[order_got], want_d[order_want], atol=1e-12)
+    radius, half = 0.008, 0.012
+    shape = coal.Cylinder(radius, 2 * half)
+    grid = _cylinder_grid(radius, half)
+    R_box = pin.exp3(rng.normal(0.0, 1.0, 3))
+    halves = rng.uniform(0.02, 0.05, 3)
+    boxes = TerrainBoxes(np.zeros((1, 3)), R_box[None], halves[None])
+    # The cylinder's centre just outside a random face, pushed in by up to 4 mm.
+    face = int(rng.integers(3))
+    normal = R_box[:, face] * rng.choice([-1.0, 1.0])
+    R = pin.exp3(rng.normal(0.0, 1.0, 3))
+    extent = float(np.max(np.abs(np.array([radius, radius, half]) @ np.abs(R.T @ normal))))
+    # The cylinder's support along the normal: its centre at the face plus that, less a push.
+    support = radius * np.linalg.norm((R.T @ normal)[:2]) + half * abs((R.T @ normal)[2])
+    push = rng.uniform(0.0005, 0.004)
+    centre = normal * (halves[face] + support - push) + R_box @ (rng.uniform(-0.3, 0.3, 3)
+                                                                 * halves * (np.arange(3) != face))
+    M = pin.SE3(R, centre)
+    want = float(np.max(boxes.depth(grid @ R.T + centre)))
+    shape.computeLocalAABB()
+    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
+    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
+    corners = (low + unit * (high - low)) @ R.T + centre
+    verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, [])
+    assert extent > 0
+    if want <= SURFACE_TOLERANCE - GRID:
+        assert verdict is None
+        return
+    assert verdict is not None and verdict.violation  # no features: any deep part is away
+    assert verdict.depth == pytest.approx(want, abs=GRID)
+    assert verdict.outside_depth == pytest.approx(verdict.depth, abs=1e-5)
 
 
-def test_inside_depth_is_depth_inside_boxes() -> None:
-    rng = np.random.default_rng(7)
-    boxes = _boxes(rng, 6)
-    points = rng.uniform(-0.8, 0.8, (5000, 3))
-    depth, inside = boxes.depth(points), boxes.inside_depth(points)
-    assert np.any(depth > 0)
-    np.testing.assert_allclose(inside[depth > 0], depth[depth > 0], atol=1e-12)
-    assert np.all(inside[depth <= 0] <= 1e-12)
-
-
-def test_signed_distances_match_one_point_form() -> None:
-    rng = np.random.default_rng(3)
-    boxes = _boxes(rng, 5)
-    points = rng.uniform(-0.8, 0.8, (40, 3))
-    which = np.array([True, False, True, True, False])
-    table = boxes.signed_distances(points, which)
-    for n, p in enumerate(points):
-        np.testing.assert_allclose(table[:, n], boxes.signed_distance(p)[which], atol=1e-12)
+def test_a_deep_part_within_a_features_reach_passes_and_beyond_it_does_not() -> None:
+    """A 1 cm cube's corner region 2 mm into the ground: with a feature point at the deep
+    part it passes; with the feature 5 cm away it is a violation away from the features."""
+    boxes = TerrainBoxes(np.array([[0.0, 0.0, -0.5]]), np.eye(3)[None], np.array([[1.0, 1.0, 0.5]]))
+    shape = coal.Box(0.01, 0.01, 0.01)
+    M = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.005 - 0.002]))
+    corners = np.array([[i, j, m] for i in (-0.005, 0.005) for j in (-0.005, 0.005)
+                        for m in (-0.005, 0.005)]) + M.translation
+    exact = ExactTerrain(boxes)
+    near = exact.pair_verdict(shape, M, corners, 0, [np.zeros((1, 3))])
+    assert near is not None and not near.violation
+    assert near.depth == pytest.approx(0.002, abs=1e-5)
+    far = exact.pair_verdict(shape, M, corners, 0, [np.array([[0.05, 0.0, 0.0]])])
+    assert far is not None and far.violation
+    assert far.outside_depth == pytest.approx(0.002, abs=1e-5)

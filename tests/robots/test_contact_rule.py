@@ -165,30 +165,18 @@ def test_the_chassis_through_the_ground_is_a_collision_whatever_stands():
     assert checker.in_collision(sunk, stance_features(terrain, contacts))
 
 
-def test_standing_soles_skip_their_samples_when_coal_says_apart(monkeypatch):
-    """Cheapest test first: a sole resting on its hold is within the hulls' collision security
-    margin, but coal's distance says apart, so its ~12 000 samples are never tested (they
-    made a TALOS check cost 1.5 ms)."""
-    import robots.collision as collision
-
+def test_standing_soles_pass_and_sunk_soles_pass_only_within_the_tolerance():
+    """A sole resting on its hold passes; sunk 2 mm it is within the penetration tolerance at
+    its feature and passes; sunk 4 mm it does not (the exact rule's depth tests)."""
     sc = load_scenario("talos-walk")
     q, _ = find_start_configuration(sc)
     checker = CollisionChecker(sc.robot(), sc.terrain)
-    calls = []
-
-    def counted(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    real = collision.box_depth
-    monkeypatch.setattr(collision, "box_depth", counted)
-    assert not checker.in_collision(q, stance_features(sc.terrain, sc.start_stance))
-    assert calls == []
-    # Sunk 2 mm (within the penetration tolerance), the samples decide, and accept it.
-    sunk = q.copy()
-    sunk[2] -= 0.002
-    assert not checker.in_collision(sunk, stance_features(sc.terrain, sc.start_stance))
-    assert calls
+    features = stance_features(sc.terrain, sc.start_stance)
+    assert not checker.in_collision(q, features)
+    for drop, collides in ((0.002, False), (0.004, True)):
+        sunk = q.copy()
+        sunk[2] -= drop
+        assert checker.in_collision(sunk, features) is collides
 
 
 # A G1 swing from g7_5 to g8_4 (hold 82 to 92) planned with one SOCP per query, right foot on
@@ -215,39 +203,30 @@ def test_a_small_foot_sphere_into_the_ground_away_from_the_features_is_caught():
 
 
 def _rule_without_culling(checker, features) -> bool:
-    """Whether the feature rule finds a violation when every (end-body geometry, box) pair has
-    every sample tested: no broad phase, no narrow phase, no sample clusters."""
-    from robots.collision import box_depth
-    from robots.physical_rules import PENETRATION_TOLERANCE, SURFACE_TOLERANCE
-
+    """Whether the feature rule finds a violation when every (end-body geometry, box) pair is
+    judged, with no broad phase and no culling: each sphere by its exact verdict, each other
+    geometry by the exact narrow-phase rule on the whole box."""
     oMg = checker.geometry_data.oMg
     for limb, holds in features.items():
         for g in checker.limb_bodies[limb]:
             M = oMg[g]
-            pts = checker._samples[g] @ M.rotation.T + M.translation
             for b in range(len(checker.terrain.boxes)):
                 sphere = checker._sphere_verdict(limb, g, M, b, holds)
                 if sphere is not None:
                     if not sphere[0]:
                         return True
                     continue
-                depth = box_depth(pts, checker._box_centre[b], checker._box_rotation[b],
-                                  checker._box_half[b])
-                inside = depth > SURFACE_TOLERANCE
-                ok = np.zeros(int(inside.sum()), dtype=bool)
-                for hold in holds:
-                    ok |= checker._near_feature(limb, hold, pts[inside])
-                if (~ok | (depth[inside] > PENETRATION_TOLERANCE)).any():
+                if checker._exact_feature_violation(limb, g, b, M, holds) is not None:
                     return True
     return False
 
 
 @pytest.mark.parametrize("name", ("climber-wall-90", "talos-stairs", "g1-walk", "go2-stones"))
 def test_the_feature_rule_culls_nothing_it_would_reject(name):
-    """Cheapest test first, and never laxer: the rule's broad and narrow phase (coal, over the
-    end bodies and the boxes) and its sample clusters only skip work, so its verdict is the one
-    of every sample tested against every box (start-stance perturbations, some with one limb
-    swinging between its hold and another)."""
+    """Cheapest test first, and never laxer: the rule's broad phase (coal, over the end bodies'
+    hulls and the box pieces) and the culling only skip work, so its verdict is the one of
+    every end-body geometry judged against every whole box (start-stance perturbations, some
+    with one limb swinging between its hold and another)."""
     import pinocchio as pin
 
     sc = load_scenario(name)

@@ -1,0 +1,105 @@
+"""Rule 2 on the exact geometry (robots.collision's feature rule, planner.verify's terrain
+check): a terrain box's edge crossing a limb's cylinder between surface samples is caught by
+both, and a box just clear of it by neither."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planner.verify.exact_penetration import ExactTerrain
+from planner.verify.penetration import TerrainBoxes
+from robots import CollisionChecker, find_start_configuration, load_scenario
+from robots.collision import stance_features
+from robots.physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
+from robots.terrain import Box, Terrain
+
+
+@pytest.fixture(scope="module")
+def climber():
+    sc = load_scenario("climber-wall")
+    robot = sc.robot()
+    q, _ = find_start_configuration(sc, seed=0)
+    return sc, robot, q
+
+
+def _tibia(robot, q):
+    """The front-right tibia (a cylinder of the fr leg's end body) placed at q: its index,
+    geometry, placement."""
+    model, cm = robot.model, robot.collision_model
+    data, gdata = model.createData(), pin.GeometryData(cm)
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, cm, gdata)
+    g = cm.getGeometryId("fr_tibia_0")
+    return g, cm.geometryObjects[g].geometry, gdata.oMg[g]
+
+
+def _edge_box(M: pin.SE3, radius: float, depth: float) -> Box:
+    """A 4 cm cube with one edge tangent to the tibia's side, at mid-length, and ``depth`` (m)
+    inside it (negative: clear of it by that much): its two faces at 45° to the radius, so the
+    cylinder's deepest part in the cube is depth/√2 deep."""
+    axis = M.rotation[:, 2]          # the cylinder's axis
+    out = M.rotation[:, 0]           # a radial direction
+    along = np.cross(axis, out)      # the edge's direction, tangent to the side
+    half = 0.02
+    # The cube's frame: x towards the cylinder's axis turned 45° about `along`, so that an
+    # edge (not a face) faces the cylinder.
+    u = (out + axis) / np.sqrt(2.0)
+    R = np.column_stack([u, along, np.cross(u, along)])
+    # Where the edge crosses: at mid-length, between two rings of the cylinder's surface
+    # samples (5 mm apart along its axis), which the sampled rule stepped over.
+    edge_point = M.translation + (radius - depth) * out + 0.0025 * axis
+    centre = edge_point + half * np.sqrt(2.0) * out        # the edge is the cube's nearest
+    rotation = pin.log3(R)
+    return Box(tuple(centre), (2 * half, 2 * half, 2 * half), tuple(rotation), name="edge")
+
+
+@pytest.mark.parametrize("depth,violates", [(0.001, True), (0.0005, True), (-0.001, False)])
+def test_a_box_edge_into_a_tibia_is_a_collision_for_planner_and_verify(climber, depth, violates):
+    sc, robot, q = climber
+    g, shape, M = _tibia(robot, q)
+    box = _edge_box(M, shape.radius, depth)
+    terrain = Terrain(sc.terrain.holds, (box,))
+    features = stance_features(terrain, sc.start_stance)
+    # The crossing is more than the feature radius from the fr foot's contact point.
+    foot = terrain.hold(sc.start_stance["fr"]).r
+    assert np.linalg.norm(M.translation - foot) > FEATURE_RADIUS + 0.05
+    checker = CollisionChecker(robot, terrain)
+    assert checker.in_collision(q, features) is violates
+    boxes = TerrainBoxes(np.array([box.center]), np.array([box.rotation_matrix()]),
+                         np.array([box.size]) / 2)
+    shape.computeLocalAABB()
+    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
+    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
+    corners = (low + unit * (high - low)) @ M.rotation.T + M.translation
+    hold_points = [terrain.hold(h).r[None, :] for h in sc.start_stance.values()]
+    verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, hold_points)
+    if violates:
+        assert verdict is not None and verdict.violation
+        assert verdict.outside_depth == pytest.approx(depth / np.sqrt(2.0), abs=2e-5)
+    else:
+        assert verdict is None
+
+
+def test_a_part_deeper_than_the_penetration_tolerance_is_refused_even_at_a_feature(climber):
+    sc, robot, q = climber
+    g, shape, M = _tibia(robot, q)
+    box = _edge_box(M, shape.radius, np.sqrt(2.0) * (PENETRATION_TOLERANCE + 0.001))
+    boxes = TerrainBoxes(np.array([box.center]), np.array([box.rotation_matrix()]),
+                         np.array([box.size]) / 2)
+    shape.computeLocalAABB()
+    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
+    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
+    corners = (low + unit * (high - low)) @ M.rotation.T + M.translation
+    at_the_crossing = [(M.translation + shape.radius * M.rotation[:, 0]
+                        + 0.0025 * M.rotation[:, 2])[None, :]]
+    verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, at_the_crossing)
+    assert verdict is not None and verdict.violation
+    assert verdict.depth == pytest.approx(PENETRATION_TOLERANCE + 0.001, abs=2e-5)
+    shallow = _edge_box(M, shape.radius, np.sqrt(2.0) * 0.002)  # 2 mm at a feature: allowed
+    boxes = TerrainBoxes(np.array([shallow.center]), np.array([shallow.rotation_matrix()]),
+                         np.array([shallow.size]) / 2)
+    verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, at_the_crossing)
+    assert verdict is not None and not verdict.violation
+    assert verdict.depth == pytest.approx(0.002, abs=2e-5) and verdict.depth > SURFACE_TOLERANCE
