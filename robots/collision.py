@@ -79,6 +79,10 @@ COAL_DISTANCE_TOLERANCE: float = 1e-5
 box: coal reports the pair, and the feature rule examines its samples, when they are closer
 than this (a margin over the accuracy of coal's GJK); farther apart, no sample can be inside."""
 
+CELL_FLOOR: float = 1e-9
+"""Least side (m) of a cell handed to coal (:meth:`CollisionChecker._cell_touches`): a flat
+geometry's bounding box has no thickness and must still be tested."""
+
 FEATURE_CELL_LIMIT: int = 4000
 """Cells the exact feature rule examines per geometry and box (:meth:`CollisionChecker.
 _exact_feature_violation`) before it calls the pair a violation (the planner may be stricter
@@ -757,9 +761,11 @@ class CollisionChecker:
             depth = min(h - abs(v) for v, h in zip(local, half, strict=True)) + radius
             spread = radius
             centre = M.translation
-        near = spread < FEATURE_RADIUS and any(
-            self._point_near_feature(limb, hold, centre, FEATURE_RADIUS - spread)
-            for hold in holds)
+        # Within the feature radius less the half-diagonal of verify's cells (it judges a
+        # cell by its centre): what passes here passes there (FEATURE_LOCATION_RESOLUTION).
+        reach = FEATURE_RADIUS - 0.5 * math.sqrt(3.0) * FEATURE_LOCATION_RESOLUTION
+        near = spread < reach and any(
+            self._point_near_feature(limb, hold, centre, reach - spread) for hold in holds)
         return near and depth <= PENETRATION_TOLERANCE, depth, near
 
     def _feature_placement(self, limb: str) -> pin.SE3:
@@ -801,9 +807,9 @@ class CollisionChecker:
     def _cell_touches(self, shape, tf: coal.Transform3s, b: int, lo: np.ndarray,
                       hi: np.ndarray) -> bool:
         """Whether ``shape`` (placed by ``tf``) touches the cell [lo, hi] of box b's frame."""
-        size = hi - lo
-        if np.any(size <= 0):
-            return False
+        if np.any(hi < lo):
+            return False  # clipped away
+        size = np.maximum(hi - lo, CELL_FLOOR)  # a flat geometry's bound has no thickness
         R = self._box_rotation[b]
         centre = self._box_centre[b] + R @ (0.5 * (lo + hi))
         return coal.collide(shape, tf, coal.Box(float(size[0]), float(size[1]), float(size[2])),

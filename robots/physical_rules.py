@@ -17,7 +17,9 @@ these tolerances; ``verify`` implements them with its own code on the exact geom
    point; a surface contact's polygon), and there no deeper than :data:`PENETRATION_TOLERANCE`.
    Active features are those of the stance's contacts and, during a step, the feature of the
    limb that lifts off at its start (at its old hold) or touches down at its end (at its new
-   hold). Anywhere else any depth beyond :data:`SURFACE_TOLERANCE` is a collision. Self
+   hold). Anywhere else any depth beyond :data:`SURFACE_TOLERANCE` is a collision. Both are
+   judged on the exact geometry, the place of a deep part to
+   :data:`FEATURE_LOCATION_RESOLUTION`. Self
    collisions are checked on every pair the URDF/SRDF does not disable, except pairs already
    in contact at the reference posture (the SRDF's, or the robot file's ``reference`` and
    ``reference_joints``, clipped into the joint limits), which the model's meshes overlap by

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -321,7 +322,7 @@ def _ledge(hold: np.ndarray, normal: np.ndarray, wall_normal: np.ndarray, protru
 
 
 def _number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) \
         and math.isfinite(value)
 
 
@@ -348,8 +349,8 @@ def _check_between(label: str, value: object, low: float, high: float, unit: str
 def _check_range(label: str, value: object, low: float, high: float, unit: str) -> None:
     """The option a pair [lo, hi] with low ≤ lo ≤ hi ≤ high (a uniform draw's bounds), else a
     :class:`TerrainError` naming it."""
-    ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(map(_number, value)) \
-        and low <= value[0] <= value[1] <= high
+    ok = isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2 \
+        and all(map(_number, value)) and low <= value[0] <= value[1] <= high
     if not ok:
         raise TerrainError(f"{label} must be [lo, hi] with {low:g} ≤ lo ≤ hi ≤ {high:g} "
                            f"({unit}), got {value!r}", field=label, value=value)
@@ -419,7 +420,7 @@ def rough_slope(seed: int = 0, *, slope_deg: float = 25.0, length: float = 3.0,
     """
     _check_lengths(length=length, width=width, spacing=spacing)
     _check_between("slope_deg", slope_deg, -90.0, 90.0, "degrees", closed=False)
-    _check_between("roughness_deg", roughness_deg, 0.0, 90.0, "degrees", closed=False)
+    _check_between("roughness_deg", roughness_deg, 0.0, 90.0, "degrees")
     _check_range("friction", friction, 0.0, math.inf, "Coulomb coefficients")
     _check_between("bumps", bumps, 0.0, math.inf, "m")
     rng = np.random.default_rng(seed)

@@ -38,6 +38,10 @@ LOCATION_RESOLUTION: float = FEATURE_LOCATION_RESOLUTION
 deep part within FEATURE_RADIUS plus half this cell's diagonal of a feature may pass (the
 rule's :data:`robots.physical_rules.FEATURE_LOCATION_RESOLUTION`)."""
 
+CELL_FLOOR: float = 1e-9
+"""Least side (m) of a cell handed to coal: a flat geometry (a planar mesh) has a bounding box
+of no thickness, which must still be tested."""
+
 DEPTH_RESOLUTION: float = 1e-6
 """Bisection stops when the depth (m) is known to this."""
 
@@ -77,11 +81,11 @@ class ExactTerrain:
     def _touches(self, shape, tf: coal.Transform3s, k: int, lo: np.ndarray,
                  hi: np.ndarray) -> bool:
         """Whether ``shape`` (placed by ``tf``) touches the cell [lo, hi] of box k's frame."""
-        if np.any(hi - lo <= 0):
-            return False
+        if np.any(hi < lo):
+            return False  # clipped away
         R, c = self.boxes.rotations[k], self.boxes.centers[k]
         centre = c + R @ (0.5 * (lo + hi))
-        size = hi - lo
+        size = np.maximum(hi - lo, CELL_FLOOR)  # a flat geometry's bound has no thickness
         cell = coal.Box(float(size[0]), float(size[1]), float(size[2]))
         return coal.collide(shape, tf, cell, coal.Transform3s(R, centre), _REQUEST,
                             coal.CollisionResult()) > 0

@@ -347,12 +347,12 @@ def _check_terrain(plan: Plan, vm: VerifyModel, report: VerifyReport, terrain: T
                 continue  # the deepest part is away from the features: reported as such
             report.worst_depth_inside_features = max(report.worst_depth_inside_features,
                                                      verdict.depth)
-            if verdict.depth > PENETRATION_TOLERANCE and (at_feature is None
-                                                          or verdict.depth > at_feature[0]):
+            too_deep = verdict.violation or verdict.depth > PENETRATION_TOLERANCE
+            if too_deep and (at_feature is None or verdict.depth > at_feature[0]):
                 at_feature = (verdict.depth,
-                              f"{where}: {obj.name} {verdict.depth * 1e3:.3g} mm inside {box} "
-                              f"(at most {PENETRATION_TOLERANCE * 1e3:g} mm, at a contact "
-                              "feature)")
+                              f"{where}: {obj.name} more than {PENETRATION_TOLERANCE * 1e3:g} mm "
+                              f"({verdict.depth * 1e3:.4g} mm) inside {box}, at a contact "
+                              "feature")
     for found in (at_feature, away):
         if found is not None:
             report.violation("terrain penetration", *found)

@@ -74,3 +74,38 @@ def test_a_deep_part_within_a_features_reach_passes_and_beyond_it_does_not() -> 
     far = exact.pair_verdict(shape, M, corners, 0, [np.array([[0.05, 0.0, 0.0]])])
     assert far is not None and far.violation
     assert far.outside_depth == pytest.approx(0.002, abs=1e-5)
+
+
+def test_a_flat_mesh_deep_in_a_box_is_seen() -> None:
+    """A planar mesh parallel to a box face has a bounding box of no thickness: it is still
+    tested (it passed at any depth when a cell of zero side was taken for an empty one)."""
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(2, 4)
+    mesh.addVertices(np.array([[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.01, 0.01, 0.0],
+                               [-0.01, 0.01, 0.0]]))
+    mesh.addTriangles(np.array([[0, 1, 2], [0, 2, 3]]))
+    mesh.endModel()
+    boxes = TerrainBoxes(np.array([[0.0, 0.0, -0.5]]), np.eye(3)[None],
+                         np.array([[1.0, 1.0, 0.5]]))
+    M = pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.005]))
+    mesh.computeLocalAABB()
+    low, high = np.array(mesh.aabb_local.min_), np.array(mesh.aabb_local.max_)
+    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
+    corners = (low + unit * (high - low)) + M.translation
+    verdict = ExactTerrain(boxes).pair_verdict(mesh, M, corners, 0, [])
+    assert verdict is not None and verdict.violation
+    assert verdict.depth == pytest.approx(0.005, abs=1e-5)
+
+
+def test_a_sphere_just_past_the_penetration_tolerance_is_a_violation() -> None:
+    """3.0002 mm at its own feature: the bisection starts at the tolerance, so the depth it
+    reports may be the tolerance itself; the verdict says violation all the same."""
+    boxes = TerrainBoxes(np.array([[0.0, 0.0, -0.5]]), np.eye(3)[None],
+                         np.array([[1.0, 1.0, 0.5]]))
+    sphere = coal.Sphere(0.02)
+    M = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.02 - 0.0030002]))
+    corners = np.array([[i, j, m] for i in (-0.02, 0.02) for j in (-0.02, 0.02)
+                        for m in (-0.02, 0.02)]) + M.translation
+    verdict = ExactTerrain(boxes).pair_verdict(sphere, M, corners, 0,
+                                               [np.array([[0.0, 0.0, 0.0]])])
+    assert verdict is not None and verdict.violation and verdict.outside_depth == 0.0

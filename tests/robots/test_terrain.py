@@ -333,6 +333,12 @@ def test_generators_refuse_bad_options_naming_them(generator, option, value):
     assert option in str(info.value)
 
 
+def test_generator_options_at_their_ends_and_numpy_numbers_pass():
+    assert rough_slope(0, roughness_deg=0.0).holds
+    assert flat_ground(0, spacing=np.float64(0.2), width=np.int64(1)).holds
+    assert climbing_wall(0, friction=np.array([0.8, 1.0])).holds
+
+
 def test_patch_tolerance_is_tight_enough_for_generated_patches():
     for hold in stairs(0).holds:
         off = (np.array(hold.patch) - hold.r) @ hold.nu
