@@ -72,6 +72,19 @@ class PairVerdict:
     at: tuple[float, float, float] | None = None
 
 
+_UNIT_CORNERS = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)],
+                         dtype=float)
+
+
+def bound_corners(shape) -> np.ndarray:
+    """The 8 corners (m, the shape's own frame) of a coal shape's local bounding box:
+    :meth:`ExactTerrain.pair_verdict` takes them placed in the world."""
+    shape.computeLocalAABB()
+    low = np.array(shape.aabb_local.min_, dtype=float)
+    high = np.array(shape.aabb_local.max_, dtype=float)
+    return low + _UNIT_CORNERS * (high - low)
+
+
 class ExactTerrain:
     """The terrain boxes for exact queries (:func:`pair_verdict`)."""
 
@@ -148,7 +161,6 @@ class ExactTerrain:
         holding a part of the shape away from every feature (see the module docstring); none
         when every part lies within FEATURE_RADIUS of one."""
         R, c = self.boxes.rotations[k], self.boxes.centers[k]
-        unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
         stack = [(lo, hi)]
         found: list[tuple[np.ndarray, np.ndarray]] = []
         cells = 0
@@ -159,7 +171,7 @@ class ExactTerrain:
                 return found + [(a, b)]  # not resolved: reported, not passed
             if not self._touches(shape, tf, k, a, b):
                 continue
-            corners = c + (a + unit * (b - a)) @ R.T
+            corners = c + (a + _UNIT_CORNERS * (b - a)) @ R.T
             if any(float(np.max(_distance(corners, f))) <= FEATURE_RADIUS for f in features):
                 continue
             size = b - a

@@ -29,7 +29,7 @@ from .equilibrium_check import (
     certificate_points,
     polygon_sides,
 )
-from .exact_penetration import DEPTH_RESOLUTION, ExactTerrain
+from .exact_penetration import DEPTH_RESOLUTION, ExactTerrain, bound_corners
 from .model import VerifyModel, build_model
 from .penetration import TerrainBoxes
 from .report import MASS_RELATIVE_TOLERANCE, VerifyReport
@@ -105,13 +105,10 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
     holds = [HoldGeometry.from_plan(h) for h in plan.holds]
     terrain = TerrainBoxes.from_plan(plan.boxes)
     bounds = []  # each geometry's bounding sphere in its frame (centre, radius, m) and box
-    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
     for obj in gmodel.geometryObjects:
-        obj.geometry.computeLocalAABB()
-        box = obj.geometry.aabb_local
-        low, high = np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
+        corners = bound_corners(obj.geometry)
         bounds.append((np.array(obj.geometry.aabb_center, dtype=float),
-                       float(obj.geometry.aabb_radius), low + unit * (high - low)))
+                       float(obj.geometry.aabb_radius), corners))
     weight = vm.mass * float(np.linalg.norm(plan.gravity))
     certificate_ring = len(certificate_points(np.zeros(2), plan.margin)) - 1
     torques = _torque_checker(plan, vm, holds, report)

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from planner.verify.exact_penetration import ExactTerrain
+from planner.verify.exact_penetration import ExactTerrain, bound_corners
 from planner.verify.penetration import TerrainBoxes
 from robots.physical_rules import SURFACE_TOLERANCE
 
@@ -45,10 +45,7 @@ def test_the_exact_depth_matches_a_dense_grid_of_the_solid(seed: int) -> None:
                                                                  * halves * (np.arange(3) != face))
     M = pin.SE3(R, centre)
     want = float(np.max(boxes.depth(grid @ R.T + centre)))
-    shape.computeLocalAABB()
-    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
-    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
-    corners = (low + unit * (high - low)) @ R.T + centre
+    corners = bound_corners(shape) @ R.T + centre
     verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, [])
     assert extent > 0
     if want <= SURFACE_TOLERANCE - GRID:
@@ -88,10 +85,7 @@ def test_a_flat_mesh_deep_in_a_box_is_seen() -> None:
     boxes = TerrainBoxes(np.array([[0.0, 0.0, -0.5]]), np.eye(3)[None],
                          np.array([[1.0, 1.0, 0.5]]))
     M = pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.005]))
-    mesh.computeLocalAABB()
-    low, high = np.array(mesh.aabb_local.min_), np.array(mesh.aabb_local.max_)
-    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
-    corners = (low + unit * (high - low)) + M.translation
+    corners = bound_corners(mesh) + M.translation
     verdict = ExactTerrain(boxes).pair_verdict(mesh, M, corners, 0, [])
     assert verdict is not None and verdict.violation
     assert verdict.depth == pytest.approx(0.005, abs=1e-5)

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from planner.verify.exact_penetration import ExactTerrain
+from planner.verify.exact_penetration import ExactTerrain, bound_corners
 from planner.verify.penetration import TerrainBoxes
 from robots import CollisionChecker, find_start_configuration, load_scenario
 from robots.collision import stance_features
@@ -55,6 +55,13 @@ def _edge_box(M: pin.SE3, radius: float, depth: float) -> Box:
     return Box(tuple(centre), (2 * half, 2 * half, 2 * half), tuple(rotation), name="edge")
 
 
+def _for_verify(box: Box, shape, M: pin.SE3) -> tuple[TerrainBoxes, np.ndarray]:
+    """``box`` as verify's terrain, and the shape's bounding-box corners placed at M."""
+    boxes = TerrainBoxes(np.array([box.center]), np.array([box.rotation_matrix()]),
+                         np.array([box.size]) / 2)
+    return boxes, bound_corners(shape) @ M.rotation.T + M.translation
+
+
 @pytest.mark.parametrize("depth,violates", [(0.001, True), (0.0005, True), (-0.001, False)])
 def test_a_box_edge_into_a_tibia_is_a_collision_for_planner_and_verify(climber, depth, violates):
     sc, robot, q = climber
@@ -67,12 +74,7 @@ def test_a_box_edge_into_a_tibia_is_a_collision_for_planner_and_verify(climber, 
     assert np.linalg.norm(M.translation - foot) > FEATURE_RADIUS + 0.05
     checker = CollisionChecker(robot, terrain)
     assert checker.in_collision(q, features) is violates
-    boxes = TerrainBoxes(np.array([box.center]), np.array([box.rotation_matrix()]),
-                         np.array([box.size]) / 2)
-    shape.computeLocalAABB()
-    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
-    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
-    corners = (low + unit * (high - low)) @ M.rotation.T + M.translation
+    boxes, corners = _for_verify(box, shape, M)
     hold_points = [terrain.hold(h).r[None, :] for h in sc.start_stance.values()]
     verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, hold_points)
     if violates:
@@ -86,20 +88,14 @@ def test_a_part_deeper_than_the_penetration_tolerance_is_refused_even_at_a_featu
     sc, robot, q = climber
     g, shape, M = _tibia(robot, q)
     box = _edge_box(M, shape.radius, np.sqrt(2.0) * (PENETRATION_TOLERANCE + 0.001))
-    boxes = TerrainBoxes(np.array([box.center]), np.array([box.rotation_matrix()]),
-                         np.array([box.size]) / 2)
-    shape.computeLocalAABB()
-    low, high = np.array(shape.aabb_local.min_), np.array(shape.aabb_local.max_)
-    unit = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)], dtype=float)
-    corners = (low + unit * (high - low)) @ M.rotation.T + M.translation
+    boxes, corners = _for_verify(box, shape, M)
     at_the_crossing = [(M.translation + shape.radius * M.rotation[:, 0]
                         + 0.0025 * M.rotation[:, 2])[None, :]]
     verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, at_the_crossing)
     assert verdict is not None and verdict.violation
     assert verdict.depth == pytest.approx(PENETRATION_TOLERANCE + 0.001, abs=2e-5)
     shallow = _edge_box(M, shape.radius, np.sqrt(2.0) * 0.002)  # 2 mm at a feature: allowed
-    boxes = TerrainBoxes(np.array([shallow.center]), np.array([shallow.rotation_matrix()]),
-                         np.array([shallow.size]) / 2)
+    boxes, _ = _for_verify(shallow, shape, M)
     verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, at_the_crossing)
     assert verdict is not None and not verdict.violation
     assert verdict.depth == pytest.approx(0.002, abs=2e-5) and verdict.depth > SURFACE_TOLERANCE
