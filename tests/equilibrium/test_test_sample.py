@@ -18,6 +18,7 @@ from equilibrium import (
     InvalidQuery,
     RegionStatus,
     SocpPerQuery,
+    SolverError,
     Stance,
     TestSampleCache,
     project,
@@ -64,7 +65,11 @@ def test_agrees_with_the_second_formulation_on_random_stances(stance, seed):
     answers = cache.contains_many(points)
     per_query = FeasibilitySolver(stance)
     for p, a in zip(points, answers, strict=True):
-        if a != per_query.feasible(p):
+        try:
+            reference = per_query.feasible(p)
+        except SolverError:  # Clarabel undecided on the second formulation: the third decides
+            reference = paper_feasible(stance, p)
+        if a != reference:
             # Only a point within round-off of the boundary may disagree; check it with a
             # third formulation and a nudge.
             assert cache.status is not RegionStatus.EMPTY
