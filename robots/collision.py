@@ -45,7 +45,7 @@ carrying them intersect (the planner skips such candidate holds).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import coal
@@ -816,6 +816,29 @@ class CollisionChecker:
                             coal.Transform3s(R, centre), self._exact_request,
                             coal.CollisionResult()) > 0
 
+    def _cell_test(self, limb: str, holds: Sequence[Hold], b: int, radius: float
+                   ) -> Callable[[np.ndarray, np.ndarray], bool]:
+        """Whether a cell [a, z] of box b's frame lies wholly within ``radius`` (m) of the
+        limb's feature on one of ``holds``, as a function of (a, z). A point feature (its
+        contact point where q puts it and the hold, both within the radius,
+        :meth:`_near_feature`) in scalar arithmetic in the box's frame: the corner farthest
+        from a point is, per axis, the farther of the cell's two faces. A surface feature by
+        its 8 world corners (:meth:`_cell_near_feature`)."""
+        R, c = self._box_rotation[b], self._box_centre[b]
+        if self.robot.contact_geometry[limb].is_surface:
+            return lambda a, z: self._cell_near_feature(
+                limb, holds, c + (a + _CELL_CORNERS * (z - a)) @ R.T, radius)
+        M = self._feature_placement(limb)
+        features = [(((self._contact_point(limb, hold, M) - c) @ R).tolist(),
+                     ((hold.r - c) @ R).tolist()) for hold in holds]
+        r2 = radius * radius
+
+        def near(a: np.ndarray, z: np.ndarray) -> bool:
+            al, zl = a.tolist(), z.tolist()
+            return any(_farthest_squared(p, al, zl) <= r2 and _farthest_squared(h, al, zl) <= r2
+                       for p, h in features)
+        return near
+
     def _cell_near_feature(self, limb: str, holds: Sequence[Hold], corners: np.ndarray,
                            radius: float) -> bool:
         """Whether a cell (its 8 world corners) lies wholly within ``radius`` (m) of the
@@ -853,6 +876,7 @@ class CollisionChecker:
                 np.minimum(hi, h - PENETRATION_TOLERANCE)):
             return FeatureViolation(name, self._box_names[b], PENETRATION_TOLERANCE, True)
         radius = FEATURE_RADIUS - 0.5 * math.sqrt(3.0) * FEATURE_LOCATION_RESOLUTION
+        near = self._cell_test(limb, holds, b, radius)
         stack = [(lo, hi)]
         cells = 0
         while stack:
@@ -860,10 +884,9 @@ class CollisionChecker:
             cells += 1
             if cells > FEATURE_CELL_LIMIT:
                 return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
-            if not self._cell_touches(shape, tf, b, a, z):
-                continue
-            if self._cell_near_feature(limb, holds, c + (a + _CELL_CORNERS * (z - a)) @ R.T,
-                                       radius):
+            # Near first: it is the cheaper test (scalar for a point feature), and a cell
+            # wholly near a feature passes whether g touches it or not.
+            if near(a, z) or not self._cell_touches(shape, tf, b, a, z):
                 continue
             size = z - a
             axis = int(np.argmax(size))
@@ -991,6 +1014,11 @@ class CollisionChecker:
                 out.append(tuple(gm.geometryObjects[g].name.removesuffix(EXACT_SUFFIX)
                                  for g in (p.first, p.second)))
         return list(dict.fromkeys(out))
+
+
+def _farthest_squared(p: list[float], a: list[float], z: list[float]) -> float:
+    """Squared distance (m²) from point p to the farthest corner of the cell [a, z]."""
+    return sum(max((pi - ai) ** 2, (pi - zi) ** 2) for pi, ai, zi in zip(p, a, z, strict=True))
 
 
 def _placement_slack(reach: float) -> float:

@@ -13,6 +13,7 @@ planner uses it to sample transitions inside the support region).
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -80,6 +81,35 @@ def as_assignments(contacts: Mapping[str, int] | Sequence[tuple[str, int]]
     return tuple(sorted(items, key=lambda c: c.limb))
 
 
+class _KinematicsPass:
+    """One forward-kinematics pass of a robot (joint Jacobians and frame placements at the
+    planner coordinates whose bytes are ``key``) and what is derived from it (the CM and its
+    Jacobian, the free flyer's tangent map): none of it depends on the stance, so every
+    :class:`StanceKinematics` of one robot shares one. A search builds one per stance and one
+    per virtual hold of a swing's waypoints, and a Pinocchio ``Data`` costs 174 µs on TALOS
+    (56 µs on the climber): about 3 % of a talos-stairs search (docs/NOTES.md, session 24).
+    The pass at one x also serves the next stance asked at that x."""
+
+    __slots__ = ("base_map", "com", "data", "key")
+
+    def __init__(self, robot: Robot):
+        self.data = robot.model.createData()
+        self.key: bytes | None = None
+        self.com: tuple[np.ndarray, np.ndarray] | None = None
+        self.base_map: np.ndarray | None = None
+
+
+_PASSES: weakref.WeakKeyDictionary[Robot, _KinematicsPass] = weakref.WeakKeyDictionary()
+
+
+def _kinematics_pass(robot: Robot) -> _KinematicsPass:
+    """The robot's shared :class:`_KinematicsPass` (made at its first use)."""
+    kp = _PASSES.get(robot)
+    if kp is None:
+        kp = _PASSES[robot] = _KinematicsPass(robot)
+    return kp
+
+
 class StanceKinematics:
     """Closure constraint of a stance and the equilibrium model at its holds.
 
@@ -120,10 +150,7 @@ class StanceKinematics:
         self._terms = [(f, rows[i], self.targets[i], self.target_rotations[i],
                         off if off.any() else None)
                        for i, (f, off) in enumerate(zip(self.frames, self._offsets, strict=True))]
-        self._data = robot.model.createData()
-        self._evaluated: bytes | None = None
-        self._com: tuple[np.ndarray, np.ndarray] | None = None
-        self._base_map: np.ndarray | None = None
+        self._pass = _kinematics_pass(robot)
 
     @property
     def codimension(self) -> int:
@@ -156,15 +183,16 @@ class StanceKinematics:
         query at the same x: OMPL asks F(x) then dF/dx at each Newton step of its
         projection, and :func:`project_to_manifold` asks F, dF/dx, the CM and its Jacobian."""
         key = x.tobytes()
-        if key != self._evaluated:
+        kp = self._pass
+        if key != kp.key:
             q = self.robot.to_q(x)
-            model, data = self.robot.model, self._data
+            model, data = self.robot.model, kp.data
             pin.computeJointJacobians(model, data, q)
             pin.updateFramePlacements(model, data)
-            self._evaluated = key
-            self._com = None
-            self._base_map = None
-        return self._data
+            kp.key = key
+            kp.com = None
+            kp.base_map = None
+        return kp.data
 
     def _to_planner(self, Jv: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Jv · dv/dx (:meth:`tangent_map`) in place, without forming the product: the free
@@ -172,12 +200,12 @@ class StanceKinematics:
         the CM's Jacobians at one x share it), the joints' unchanged. One 6 × 6 product
         instead of two 3 × 3 ones on strided column slices: 6 µs → 2 µs per call, which OMPL's
         closure callbacks and every Newton step pay."""
-        T = self._base_map
+        T = self._pass.base_map
         if T is None:
             T = np.zeros((6, 6))
             T[:3, :3] = pin.exp3(x[3:6]).T  # the free flyer's rotation
             T[3:, 3:] = pin.Jexp3(x[3:6])
-            self._base_map = T
+            self._pass.base_map = T
         Jv[:, :6] = Jv[:, :6] @ T
         return Jv
 
@@ -237,10 +265,11 @@ class StanceKinematics:
         """CM (m) and d(CM)/dx (3 × n) from the pass at x (:meth:`_evaluate`)."""
         x = np.asarray(x, dtype=float)
         data = self._evaluate(x)
-        if self._com is None:
+        kp = self._pass
+        if kp.com is None:
             Jc = np.array(pin.jacobianCenterOfMass(self.robot.model, data, False))
-            self._com = (data.com[0].copy(), self._to_planner(Jc, x))
-        return self._com
+            kp.com = (data.com[0].copy(), self._to_planner(Jc, x))
+        return kp.com
 
     def com_jacobian(self, x: np.ndarray) -> np.ndarray:
         """d(CM)/dx (3 × n)."""

@@ -106,15 +106,23 @@ def hold_frame(normal, yaw: float = 0.0) -> np.ndarray:
     z is the hold's unit normal. The reference heading t0 is world x projected on the hold's
     plane, or world z projected when that is shorter than :data:`HEADING_FALLBACK_COSINE`
     (walls facing ±x); x = cos(yaw)·t0 + sin(yaw)·(z × t0), y = z × x.
+
+    In scalar arithmetic: every stance's kinematics and every virtual hold of a swing ask for
+    it, and NumPy's ``cross`` on 3-vectors cost most of a TALOS stance's set-up (docs/NOTES.md,
+    session 24).
     """
-    z = np.asarray(normal, dtype=float)
-    z = z / np.linalg.norm(z)
-    ex = np.array([1.0, 0.0, 0.0])
-    t0 = ex - z * float(z @ ex)
-    if np.linalg.norm(t0) < HEADING_FALLBACK_COSINE:
-        ez = np.array([0.0, 0.0, 1.0])
-        t0 = ez - z * float(z @ ez)
-    t0 = t0 / np.linalg.norm(t0)
-    x = math.cos(yaw) * t0 + math.sin(yaw) * np.cross(z, t0)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z])
+    nx, ny, nz = (float(v) for v in normal)
+    n = math.sqrt(nx * nx + ny * ny + nz * nz)
+    zx, zy, zz = nx / n, ny / n, nz / n
+    tx, ty, tz = 1.0 - zx * zx, -zx * zy, -zx * zz  # world x less its normal part
+    if math.sqrt(tx * tx + ty * ty + tz * tz) < HEADING_FALLBACK_COSINE:
+        tx, ty, tz = -zz * zx, -zz * zy, 1.0 - zz * zz  # world z less its normal part
+    t = math.sqrt(tx * tx + ty * ty + tz * tz)
+    tx, ty, tz = tx / t, ty / t, tz / t
+    c, s = math.cos(yaw), math.sin(yaw)
+    # z × t0
+    ux, uy, uz = zy * tz - zz * ty, zz * tx - zx * tz, zx * ty - zy * tx
+    xx, xy, xz = c * tx + s * ux, c * ty + s * uy, c * tz + s * uz
+    # y = z × x
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    return np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])

@@ -4,6 +4,8 @@ both, and a box just clear of it by neither."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -99,3 +101,37 @@ def test_a_part_deeper_than_the_penetration_tolerance_is_refused_even_at_a_featu
     verdict = ExactTerrain(boxes).pair_verdict(shape, M, corners, 0, at_the_crossing)
     assert verdict is not None and not verdict.violation
     assert verdict.depth == pytest.approx(0.002, abs=2e-5) and verdict.depth > SURFACE_TOLERANCE
+
+
+@pytest.mark.parametrize("scenario", ["climber-wall", "talos-walk"])
+def test_the_cell_test_agrees_with_the_cells_corners(scenario):
+    """The planner's test of a cell against a limb's feature (scalar in the box's frame for a
+    point feature, by the cell's world corners for a surface) against the definition: every
+    one of the cell's 8 corners within the radius of the feature on one hold
+    (``CollisionChecker._near_feature``), on random cells around each foot, of every size
+    from the rule's resolution to a few feature radii."""
+    sc = load_scenario(scenario)
+    robot = sc.robot()
+    q, _ = find_start_configuration(sc, seed=0)
+    checker = CollisionChecker(robot, sc.terrain)
+    features = stance_features(sc.terrain, sc.start_stance)
+    checker.in_collision(q, features)  # places the end frames at q
+    rng = np.random.default_rng(11)
+    radius = FEATURE_RADIUS
+    unit = np.array(list(itertools.product((0.0, 1.0), repeat=3)))
+    agreed = {True: 0, False: 0}
+    for limb, holds in features.items():
+        for b in range(len(sc.terrain.boxes)):
+            test = checker._cell_test(limb, holds, b, radius)
+            R, c = checker._box_rotation[b], checker._box_centre[b]
+            foot = (holds[0].r - c) @ R
+            for _ in range(60):
+                size = np.exp(rng.uniform(np.log(5e-4), np.log(3 * radius), 3))
+                a = foot + rng.normal(0.0, radius, 3) - 0.5 * size
+                z = a + size
+                corners = c + (a + unit * (z - a)) @ R.T
+                want = any(bool(np.all(checker._near_feature(limb, hold, corners, radius)))
+                           for hold in holds)
+                assert test(a, z) is want
+                agreed[want] += 1
+    assert agreed[True] > 10 and agreed[False] > 10  # both verdicts were exercised

@@ -15,7 +15,7 @@ from robots import (
     reachable_holds,
     sample_on_manifold,
 )
-from robots.kinematics import PROJECTION_TOLERANCE
+from robots.kinematics import PROJECTION_TOLERANCE, _KinematicsPass
 
 
 def nearest_holds(robot, terrain, q, limbs):
@@ -49,6 +49,36 @@ def test_closure_and_cm_jacobians_match_finite_differences(name):
     fdc = np.column_stack([(kin.com(x + h * E[i]) - kin.com(x - h * E[i])) / (2 * h)
                            for i in range(len(x))])
     assert np.abs(kin.com_jacobian(x) - fdc).max() < 1e-6
+
+
+def test_stances_of_one_robot_sharing_a_kinematics_pass_answer_as_if_alone():
+    """Every StanceKinematics of a robot shares one forward-kinematics pass (the pass does not
+    depend on the stance): queries of two stances interleaved at different x give what a
+    stance of a fresh robot gives at each x, residuals, Jacobians and CM alike."""
+    robot, terrain, q, contacts = stance_on_flat_ground("talos", 2)
+    one = StanceKinematics(robot, terrain, contacts)
+    limb = next(iter(contacts))
+    two = StanceKinematics(robot, terrain, {limb: contacts[limb]})
+    rng = np.random.default_rng(5)
+    x0 = robot.to_x(q)
+    xs = [x0 + rng.normal(0.0, 0.05, len(x0)) for _ in range(4)]
+
+    def answers(kin, x):
+        return kin.residual(x), kin.jacobian(x), kin.com(x), kin.com_jacobian(x)
+
+    # Each answer from a pass of its own (nothing cached, nothing shared).
+    alone = {}
+    for key, stance in (("one", contacts), ("two", {limb: contacts[limb]})):
+        alone[key] = []
+        for x in xs:
+            ref = StanceKinematics(robot, terrain, stance)
+            ref._pass = _KinematicsPass(robot)
+            alone[key].append(answers(ref, x))
+    # Interleaved, back and forth, on one robot.
+    for i in list(range(len(xs))) + list(range(len(xs)))[::-1]:
+        for key, kin in (("one", one), ("two", two), ("one", one)):
+            for got, want in zip(answers(kin, xs[i]), alone[key][i], strict=True):
+                np.testing.assert_allclose(got, want, atol=1e-12)
 
 
 @pytest.mark.parametrize("name,n", [("climber", 3), ("climber", 4), ("hyq", 4), ("solo12", 3)])

@@ -10,7 +10,7 @@ import pytest
 
 from robots import ScenarioError, load_scenario
 from robots.exceptions import TerrainError
-from robots.physical_rules import PENETRATION_TOLERANCE
+from robots.physical_rules import HEADING_FALLBACK_COSINE, PENETRATION_TOLERANCE, hold_frame
 from robots.terrain import (
     GENERATORS,
     PATCH_TOLERANCE,
@@ -58,6 +58,28 @@ def test_hold_frame_is_orthonormal_with_the_normal_as_z_and_turns_with_yaw():
             assert np.linalg.det(R) == pytest.approx(1.0)
             np.testing.assert_allclose(R[:, 2], h0.nu, atol=1e-12)
         assert float(h0.frame()[:, 0] @ h1.frame()[:, 0]) == pytest.approx(math.cos(0.7))
+
+
+def test_hold_frame_matches_its_definition_in_vector_algebra():
+    """The scalar implementation against the docstring's formula written with NumPy's cross
+    products, walls facing ±x (the heading fallback) included."""
+    def reference(normal, yaw):
+        z = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+        t0 = np.array([1.0, 0.0, 0.0]) - z * z[0]
+        if np.linalg.norm(t0) < HEADING_FALLBACK_COSINE:
+            t0 = np.array([0.0, 0.0, 1.0]) - z * z[2]
+        t0 /= np.linalg.norm(t0)
+        x = math.cos(yaw) * t0 + math.sin(yaw) * np.cross(z, t0)
+        return np.column_stack([x, np.cross(z, x), z])
+
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        n = rng.normal(size=3)
+        if k % 3 == 0:  # near ±x: the fallback heading, and either side of its threshold
+            n = np.array([rng.choice([-1.0, 1.0]), 0.0, 0.0]) + rng.normal(0.0, 0.6, 3)
+        yaw = rng.uniform(-4.0, 4.0)
+        np.testing.assert_allclose(hold_frame(tuple(n), yaw), reference(n, yaw), atol=1e-12)
+        np.testing.assert_allclose(hold_frame(n, yaw), reference(n, yaw), atol=1e-12)
 
 
 def test_a_patch_is_stored_as_tuples_and_contains_points_projected_on_the_plane():
