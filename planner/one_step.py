@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +74,10 @@ class OneStepResult:
     time: float
     checks: int
     reason: str = ""
+    planners_run: int = 0
+    """OMPL planners of the portfolio that ran (0: the direct path, or none ran)."""
+    solved_by: int | None = None
+    """Index in the portfolio of the planner that found the path (``None``: no OMPL path)."""
 
 
 def _ompl():
@@ -176,12 +181,14 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                   x_goal: np.ndarray, *, time_limit: float = 2.0,
                   resolution: float = DEFAULT_RESOLUTION, planner: str = PORTFOLIO,
                   manifold: str = "atlas", base_range: float = 1.0,
-                  use_ompl: bool = True) -> OneStepResult:
+                  use_ompl: bool = True,
+                  continue_portfolio: Callable[[], bool] | None = None) -> OneStepResult:
     """Plan from ``x_start`` to ``x_goal`` within one stance (both on its manifold, valid).
 
     A direct on-manifold interpolation is tried first (what RRTConnect's first connection
     attempt would do); if any of its states is invalid, OMPL plans (unless ``use_ompl`` is
-    false).
+    false). When a planner of a portfolio finds nothing, ``continue_portfolio`` (if given)
+    says whether the next one runs; without it, it always does.
     """
     start = time.perf_counter()
     checks0 = validity.stats.checks
@@ -241,7 +248,11 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                                      "OMPL could not anchor its atlas at the start or goal")
         ss.setStartAndGoalStates(s, g)
         names = planner.split("+")
+        run = 0
         for i, name in enumerate(names):
+            if i and continue_portfolio is not None and not continue_portfolio():
+                break
+            run += 1
             p = getattr(og, name)(csi)
             if name == "RRTConnect":
                 p.setRange(RRT_CONNECT_RANGE)
@@ -257,7 +268,8 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                 break
         if not (solved and ss.haveExactSolutionPath()):
             return OneStepResult(None, time.perf_counter() - start,
-                                 validity.stats.checks - checks0, "no path in time")
+                                 validity.stats.checks - checks0, "no path in time", run)
+        solved_by = run - 1
         path = og.PathGeometric(ss.getSolutionPath())
         ss.simplifySolution(min(0.5, remaining))
         path = og.PathGeometric(ss.getSolutionPath())
@@ -273,11 +285,14 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                     if not res.success or float(np.max(np.abs(res.x - states[k]))) > resolution:
                         return OneStepResult(None, time.perf_counter() - start,
                                              validity.stats.checks - checks0,
-                                             "path left the stance's full closure")
+                                             "path left the stance's full closure", run,
+                                             solved_by)
                     states[k] = res.x
         with Stage(profile, "projection"):
             dense = densify(kin, states, resolution)
         if dense is None or not all(validity(x) for x in dense[1:-1]):
             return OneStepResult(None, time.perf_counter() - start,
-                                 validity.stats.checks - checks0, "path failed re-checking")
-        return OneStepResult(dense, time.perf_counter() - start, validity.stats.checks - checks0)
+                                 validity.stats.checks - checks0, "path failed re-checking", run,
+                                 solved_by)
+        return OneStepResult(dense, time.perf_counter() - start, validity.stats.checks - checks0,
+                             "", run, solved_by)

@@ -193,6 +193,13 @@ class SearchStats:
     fallbacks_skipped: int = 0
     """Fallbacks not run, drawn against their success rate so far
     (:meth:`StancePlanner._fallback_worth_trying`)."""
+    later_planners_tried: int = 0
+    """One-step motions whose portfolio ran a planner after the first found nothing
+    (:meth:`StancePlanner._later_planner_worth_trying`)."""
+    later_planners_found: int = 0
+    """... and those a later planner found a path for."""
+    later_planners_skipped: int = 0
+    """Later planners not run, drawn against their success rate so far."""
     placements_unapproached: int = 0
     """Placements of a free limb given up with no path from above the hold (no quick
     fallback: :meth:`StancePlanner._swing`)."""
@@ -331,8 +338,11 @@ class StancePlanner(TransitionSampling):
             return None
         res = plan_one_step(self.kinematics(contacts), self.validity(contacts), a, b,
                             time_limit=budget, resolution=self.settings.resolution,
-                            planner=planner)
+                            planner=planner, continue_portfolio=self._later_planner_worth_trying)
         self.stats.time_one_step += time.perf_counter() - t0
+        if res.planners_run > 1:
+            self.stats.later_planners_tried += 1
+            self.stats.later_planners_found += bool(res.solved_by)
         if res.path is None:
             self.stats.one_step_failures += 1
         return res.path
@@ -432,6 +442,24 @@ class StancePlanner(TransitionSampling):
         fallback is a transition failed, which the search replaces by another."""
         s = self.stats
         return bool(self.rng.random() < (s.fallbacks_found + 1) / (s.fallbacks_tried + 2))
+
+    def _later_planner_worth_trying(self) -> bool:
+        """Whether a one-step motion's portfolio runs its next planner once the first found
+        nothing (:data:`planner.one_step.PORTFOLIO`: KPIECE1 with the whole budget after
+        RRTConnect's third of it), drawn as the fallback is (:meth:`_fallback_worth_trying`)
+        from this search's own later planners so far.
+
+        Its success rate is the robot's and the terrain's too. Counted inside real searches
+        (seeds 1-4, session 24): on talos-stairs the later planner found 17 of the 46 paths
+        RRTConnect had not, at 36 s for the 46 (a quarter of those searches' time); on
+        climber-traverse 10 of 12. A failure costs the whole budget again (0.6 s) after
+        RRTConnect's 0.2 s, and a motion not found is a transition failed, which the search
+        replaces by another (docs/NOTES.md, session 24)."""
+        s = self.stats
+        if self.rng.random() < (s.later_planners_found + 1) / (s.later_planners_tried + 2):
+            return True
+        s.later_planners_skipped += 1
+        return False
 
     # ------------------------------------------------------------------ the goal
     def _approach_goal(self, node: _Node, deadline: float) -> _Node | None:
