@@ -88,6 +88,14 @@ FEATURE_CELL_LIMIT: int = 4000
 _exact_feature_violation`) before it calls the pair a violation (the planner may be stricter
 than the rule, never laxer)."""
 
+FEATURE_WITNESSES: int = 4
+"""Contacts (coal's ``num_max_contacts``) the exact feature rule asks of its first narrow-phase
+test, whose points on the geometry are witnesses: one inside the shrunk box and farther than
+FEATURE_RADIUS from every feature is a violation of rule 2 itself, found without the cells
+(:meth:`CollisionChecker._exact_feature_violation`). Most calls of the rule end in a violation
+(454 of 528 on talos-stairs seed 4): with 4 witnesses 477 of 567 recorded calls ended there,
+with 16 or 128 no more (docs/NOTES.md, session 24)."""
+
 _CELL_CORNERS = np.array([[i, j, m] for i in (0, 1) for j in (0, 1) for m in (0, 1)],
                          dtype=float)
 
@@ -336,32 +344,45 @@ def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
     return np.sqrt(height ** 2 + np.where(inside, 0.0, edge) ** 2)
 
 
-def within_polygon(local: np.ndarray, corners: np.ndarray, radius: float) -> np.ndarray:
-    """Whether points, in the frame of a convex polygon lying in its plane z = z0 (``corners``
-    k × 3 in that frame, counter-clockwise about +z), are within ``radius`` (m) of it."""
-    c2 = corners[:, :2]
-    z0 = float(corners[0, 2])
-    h2 = (local[:, 2] - z0) ** 2
-    room = radius ** 2 - h2
-    out = room >= 0
-    if not out.any():
-        return out
+@dataclass(frozen=True)
+class ConvexPolygon:
+    """A planar convex polygon in its own frame (the plane z = ``z0``) with what the distance
+    to it needs, computed once: its corners' x y (k × 2, counter-clockwise about +z), its
+    edges, their outward unit normals and offsets (a point p is inside when every
+    ``normals @ p − offsets`` ≤ 0), and 1 / each edge's squared length."""
+
+    corners: np.ndarray
+    z0: float
+    edges: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+    inverse_squared_lengths: np.ndarray
+
+    @classmethod
+    def of(cls, corners: np.ndarray) -> ConvexPolygon:
+        """The polygon of ``corners`` (k × 3, in order, in the plane z = their first z)."""
+        c2 = np.array(corners, dtype=float)[:, :2]
+        edges = np.roll(c2, -1, axis=0) - c2
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        return cls(c2, float(corners[0][2]), edges, normals, np.sum(normals * c2, axis=1),
+                   1.0 / np.sum(edges * edges, axis=1))
+
+
+def within_polygon(local: np.ndarray, polygon: ConvexPolygon, radius: float) -> np.ndarray:
+    """Whether points (n × 3), in the frame of a convex polygon, are within ``radius`` (m) of
+    it: their height over its plane and, outside it, their distance in the plane to its
+    nearest edge, all edges at once (a Python loop over the edges cost 170 µs for a cell's 8
+    corners, this 20 µs)."""
+    room = radius * radius - (local[:, 2] - polygon.z0) ** 2
     xy = local[:, :2]
-    edges = np.roll(c2, -1, axis=0) - c2
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-    normals /= np.linalg.norm(normals, axis=1)[:, None]
-    signed = xy @ normals.T - np.sum(normals * c2, axis=1)
-    outside = signed.max(axis=1) > 0
-    check = out & outside
-    if check.any():
-        idx = np.flatnonzero(check)
-        best = np.full(len(idx), np.inf)
-        p = xy[idx]
-        for a, e in zip(c2, edges, strict=True):
-            t = np.clip(((p - a) @ e) / float(e @ e), 0.0, 1.0)
-            best = np.minimum(best, np.sum((p - a - np.outer(t, e)) ** 2, axis=1))
-        out[idx] = best <= room[idx]
-    return out
+    outside = np.max(xy @ polygon.normals.T - polygon.offsets, axis=1) > 0.0
+    rel = xy[:, None, :] - polygon.corners[None, :, :]                       # n × k × 2
+    t = np.clip(np.einsum("nkj,kj->nk", rel, polygon.edges)
+                * polygon.inverse_squared_lengths, 0.0, 1.0)
+    gap = rel - t[:, :, None] * polygon.edges
+    plane = np.where(outside, np.min(np.einsum("nkj,nkj->nk", gap, gap), axis=1), 0.0)
+    return plane <= room
 
 
 @dataclass(frozen=True)
@@ -467,6 +488,9 @@ class CollisionChecker:
             if g < exact.ngeoms and isinstance(gm.geometryObjects[g].geometry, coal.ConvexBase)
             else gm.geometryObjects[g].geometry for g in range(gm.ngeoms)]
         self._exact_request = coal.CollisionRequest()
+        self._witness_request = coal.CollisionRequest()
+        self._witness_request.enable_contact = True
+        self._witness_request.num_max_contacts = FEATURE_WITNESSES
         self.hull_confirmations = 0
         """Reported pairs (hulls or primitives, within the security margin) the exact
         geometries were asked to confirm."""
@@ -476,8 +500,8 @@ class CollisionChecker:
         self._frames = dict(robot.limb_frames)
         # Contact geometry as arrays, made once (the properties build them per call).
         self._contact_centre = {limb: g.centre for limb, g in robot.contact_geometry.items()}
-        self._contact_corners = {limb: g.local_points
-                                 for limb, g in robot.contact_geometry.items()}
+        self._contact_polygons = {limb: ConvexPolygon.of(g.local_points)
+                                  for limb, g in robot.contact_geometry.items() if g.is_surface}
         self._normals: dict[tuple[float, float, float], np.ndarray] = {}
         self._targets: dict[tuple[str, int], tuple[np.ndarray, np.ndarray, Hold]] = {}
         self._active: frozenset[str] | None = None
@@ -713,7 +737,7 @@ class CollisionChecker:
         M = self._feature_placement(limb)
         R2 = radius ** 2
         if geometry.is_surface:
-            corners = self._contact_corners[limb]
+            corners = self._contact_polygons[limb]
             near = within_polygon((points - M.translation) @ M.rotation, corners, radius)
             if near.any():
                 idx = np.flatnonzero(near)
@@ -805,16 +829,18 @@ class CollisionChecker:
         return self._exact_feature_violation(limb, g, b, M, features[limb])
 
     def _cell_touches(self, shape, tf: coal.Transform3s, b: int, lo: np.ndarray,
-                      hi: np.ndarray) -> bool:
-        """Whether ``shape`` (placed by ``tf``) touches the cell [lo, hi] of box b's frame."""
+                      hi: np.ndarray, request: coal.CollisionRequest | None = None,
+                      result: coal.CollisionResult | None = None) -> bool:
+        """Whether ``shape`` (placed by ``tf``) touches the cell [lo, hi] of box b's frame
+        (coal's contacts, if ``request`` asks for them, in ``result``)."""
         if np.any(hi < lo):
             return False  # clipped away
         size = np.maximum(hi - lo, CELL_FLOOR)  # a flat geometry's bound has no thickness
         R = self._box_rotation[b]
         centre = self._box_centre[b] + R @ (0.5 * (lo + hi))
         return coal.collide(shape, tf, coal.Box(float(size[0]), float(size[1]), float(size[2])),
-                            coal.Transform3s(R, centre), self._exact_request,
-                            coal.CollisionResult()) > 0
+                            coal.Transform3s(R, centre), request or self._exact_request,
+                            coal.CollisionResult() if result is None else result) > 0
 
     def _cell_test(self, limb: str, holds: Sequence[Hold], b: int, radius: float
                    ) -> Callable[[np.ndarray, np.ndarray], bool]:
@@ -868,13 +894,25 @@ class CollisionChecker:
         local = (local_corners @ M.rotation.T + M.translation - c) @ R
         lo = np.maximum(local.min(axis=0), -(h - SURFACE_TOLERANCE))
         hi = np.minimum(local.max(axis=0), h - SURFACE_TOLERANCE)
-        if not self._cell_touches(shape, tf, b, lo, hi):
+        witnesses = coal.CollisionResult()
+        if not self._cell_touches(shape, tf, b, lo, hi, self._witness_request, witnesses):
             return None
         name = self.geometry_model.geometryObjects[g].name
         if np.all(h > PENETRATION_TOLERANCE) and self._cell_touches(
                 shape, tf, b, np.maximum(lo, -(h - PENETRATION_TOLERANCE)),
                 np.minimum(hi, h - PENETRATION_TOLERANCE)):
             return FeatureViolation(name, self._box_names[b], PENETRATION_TOLERANCE, True)
+        # Witnesses: coal's points on g of its contacts with the shrunk box (clipped to g's
+        # bound). One inside it and not within FEATURE_RADIUS of a feature breaks the rule.
+        points = np.array([contact.getNearestPoint1() for contact in witnesses.getContacts()])
+        if len(points):
+            inside = points[np.all(np.abs((points - c) @ R) <= h - SURFACE_TOLERANCE, axis=1)]
+            if len(inside):
+                held = np.zeros(len(inside), dtype=bool)
+                for hold in holds:
+                    held |= self._near_feature(limb, hold, inside, FEATURE_RADIUS)
+                if not held.all():
+                    return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
         radius = FEATURE_RADIUS - 0.5 * math.sqrt(3.0) * FEATURE_LOCATION_RESOLUTION
         near = self._cell_test(limb, holds, b, radius)
         stack = [(lo, hi)]

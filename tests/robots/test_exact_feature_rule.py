@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -135,3 +136,44 @@ def test_the_cell_test_agrees_with_the_cells_corners(scenario):
                 assert test(a, z) is want
                 agreed[want] += 1
     assert agreed[True] > 10 and agreed[False] > 10  # both verdicts were exercised
+
+
+@pytest.mark.parametrize("scenario", ["climber-wall-90", "talos-stairs"])
+def test_witnesses_change_no_verdict_and_lie_on_the_geometry(scenario):
+    """The exact rule's witnesses (coal's contact points on the geometry, FEATURE_WITNESSES)
+    only shortcut the cells: on configurations pressed into the terrain (the start stance's,
+    lowered by up to 6 mm and bent), the rule with them refuses exactly what it refuses
+    without them; and each witness point lies on its geometry (its signed distance to the
+    placed shape is zero), so a violation it reports is a point of the robot."""
+    sc = load_scenario(scenario)
+    robot = sc.robot()
+    q0, _ = find_start_configuration(sc, seed=0)
+    features = stance_features(sc.terrain, sc.start_stance)
+    with_witnesses = CollisionChecker(robot, sc.terrain)
+    without = CollisionChecker(robot, sc.terrain)
+    without._witness_request = coal.CollisionRequest()  # no contacts asked: the cells alone
+    rng = np.random.default_rng(4)
+    verdicts = []
+    for _ in range(80):
+        q = q0.copy()
+        q[2] -= rng.uniform(0.0, 0.006)
+        q[7:] += rng.normal(0.0, 0.03, len(q) - 7)
+        a = with_witnesses.in_collision(q, features)
+        assert a == without.in_collision(q, features)
+        verdicts.append(a)
+    assert 0 < sum(verdicts) < len(verdicts)  # both verdicts exercised
+    # Witness points on the geometry: the tibia (a cylinder) pressed 2 mm into a cube's edge.
+    climber = load_scenario("climber-wall")
+    q, _ = find_start_configuration(climber, seed=0)
+    g, shape, M = _tibia(climber.robot(), q)
+    box = _edge_box(M, shape.radius, 0.002)
+    result = coal.CollisionResult()
+    coal.collide(shape, coal.Transform3s(M.rotation, M.translation),
+                 coal.Box(*box.size), coal.Transform3s(box.rotation_matrix(), np.array(box.center)),
+                 with_witnesses._witness_request, result)
+    assert result.numContacts() > 0
+    for contact in result.getContacts():
+        p = (np.asarray(contact.getNearestPoint1()) - M.translation) @ M.rotation
+        on_side = abs(np.hypot(p[0], p[1]) - shape.radius) < 1e-6
+        on_cap = abs(abs(p[2]) - shape.halfLength) < 1e-6
+        assert on_side or on_cap
