@@ -17,7 +17,7 @@ demo: $(STAMP)
 	$(BIN)/stanceplan plan climber-wall --time-limit 300 --seed 1 \
 		--out results/demo/plan.json --plot results/demo/cm_track.png \
 		--html results/demo/plan.html
-	$(BIN)/stanceplan verify results/demo/plan.json
+	$(BIN)/stanceplan verify results/demo/plan.json --scenario climber-wall
 	$(BIN)/stanceplan region experiments/stances/tripod_steep.json --linearized 6 \
 		--json results/demo/region.json --plot results/demo/region.png
 	@echo "open $(CURDIR)/results/demo/plan.html in a browser to watch the plan"
