@@ -249,8 +249,10 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
         ss.setStartAndGoalStates(s, g)
         names = planner.split("+")
         run = 0
+        skipped = False
         for i, name in enumerate(names):
             if i and continue_portfolio is not None and not continue_portfolio():
+                skipped = True
                 break
             run += 1
             p = getattr(og, name)(csi)
@@ -268,7 +270,9 @@ def plan_one_step(kin: StanceKinematics, validity: StanceValidity, x_start: np.n
                 break
         if not (solved and ss.haveExactSolutionPath()):
             return OneStepResult(None, time.perf_counter() - start,
-                                 validity.stats.checks - checks0, "no path in time", run)
+                                 validity.stats.checks - checks0,
+                                 "no path in time" + (", later planner skipped" if skipped else ""),
+                                 run)
         solved_by = run - 1
         path = og.PathGeometric(ss.getSolutionPath())
         ss.simplifySolution(min(0.5, remaining))

@@ -342,7 +342,8 @@ class StancePlanner(TransitionSampling):
         self.stats.time_one_step += time.perf_counter() - t0
         if res.planners_run > 1:
             self.stats.later_planners_tried += 1
-            self.stats.later_planners_found += bool(res.solved_by)
+            # Only a path kept counts (one rejected on re-checking is no success).
+            self.stats.later_planners_found += res.path is not None and (res.solved_by or 0) > 0
         if res.path is None:
             self.stats.one_step_failures += 1
         return res.path

@@ -88,7 +88,9 @@ class _KinematicsPass:
     :class:`StanceKinematics` of one robot shares one. A search builds one per stance and one
     per virtual hold of a swing's waypoints, and a Pinocchio ``Data`` costs 174 µs on TALOS
     (56 µs on the climber): about 3 % of a talos-stairs search (docs/NOTES.md, session 24).
-    The pass at one x also serves the next stance asked at that x."""
+    The pass at one x also serves the next stance asked at that x. So the stances of one robot
+    are not independent: two threads must not query them at once (searches run in processes:
+    racing forks, batch tasks in child processes)."""
 
     __slots__ = ("base_map", "com", "data", "key")
 

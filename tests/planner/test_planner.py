@@ -748,6 +748,46 @@ def test_the_fallback_runs_as_often_as_it_has_found_paths(monkeypatch):
     assert (stats.fallbacks_tried, stats.fallbacks_found) == (1, 0)
 
 
+def test_the_later_planner_runs_as_often_as_it_has_found_paths(monkeypatch):
+    """A portfolio's later planner (KPIECE1 after RRTConnect) runs only when the search's
+    Laplace draw says so (``continue_portfolio``): skipped, the motion ends after the first
+    planner with the skip counted and said; run, it is counted tried and (no path here) not
+    found. The draw itself is the fallback's rule over the later planners' own counts."""
+    from planner.one_step import plan_one_step
+
+    planner, rest, limb, hold, x0, goal, deadline, calls = _swing_with_no_waypoint(monkeypatch)
+    stats = planner.stats
+
+    class Fixed:  # the search's generator, drawing one fixed number
+        def __init__(self, u):
+            self.u = u
+
+        def random(self):
+            return self.u
+
+    planner.rng = Fixed(0.99)  # above (0 + 1)/(0 + 2): skipped
+    assert planner._one_step(rest, x0, goal, deadline) is None
+    assert (stats.later_planners_skipped, stats.later_planners_tried) == (1, 0)
+    planner.rng = Fixed(0.0)  # below any rate: run
+    assert planner._one_step(rest, x0, goal, deadline) is None
+    assert (stats.later_planners_tried, stats.later_planners_found) == (1, 0)
+    stats.later_planners_found, stats.later_planners_tried = 0, 98
+    planner.rng = Fixed(0.02)  # above 1/100 after 98 failures: skipped
+    assert not planner._later_planner_worth_trying()
+    stats.later_planners_found = 49
+    planner.rng = Fixed(0.49)  # below 50/100 after 49 paths in 98: run
+    assert planner._later_planner_worth_trying()
+    # plan_one_step itself: what ran, and why it stopped.
+    kin, validity = planner.kinematics(rest), planner.validity(rest)
+    skipped = plan_one_step(kin, validity, x0, goal, time_limit=0.3,
+                            continue_portfolio=lambda: False)
+    assert skipped.path is None and skipped.planners_run == 1 and skipped.solved_by is None
+    assert "later planner skipped" in skipped.reason
+    both = plan_one_step(kin, validity, x0, goal, time_limit=0.3,
+                         continue_portfolio=lambda: True)
+    assert both.path is None and both.planners_run == 2 and "skipped" not in both.reason
+
+
 def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(monkeypatch):
     """When a transition sample's first projection cannot reach the contacts (a hold beyond
     the leg's reach with the other feet planted), its other CM targets, which differ only in

@@ -14,7 +14,7 @@ import pytest
 from planner.verify.exact_penetration import ExactTerrain, bound_corners
 from planner.verify.penetration import TerrainBoxes
 from robots import CollisionChecker, find_start_configuration, load_scenario
-from robots.collision import stance_features
+from robots.collision import distance_to_polygon, stance_features
 from robots.physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from robots.terrain import Box, Terrain
 
@@ -107,10 +107,10 @@ def test_a_part_deeper_than_the_penetration_tolerance_is_refused_even_at_a_featu
 @pytest.mark.parametrize("scenario", ["climber-wall", "talos-walk"])
 def test_the_cell_test_agrees_with_the_cells_corners(scenario):
     """The planner's test of a cell against a limb's feature (scalar in the box's frame for a
-    point feature, by the cell's world corners for a surface) against the definition: every
-    one of the cell's 8 corners within the radius of the feature on one hold
-    (``CollisionChecker._near_feature``), on random cells around each foot, of every size
-    from the rule's resolution to a few feature radii."""
+    point feature, by the cell's world corners and the polygon tables for a sole) against the
+    definition computed here: every one of the cell's 8 corners within the radius of the
+    feature on one hold, on random cells around each foot, of every size from the rule's
+    resolution to a few feature radii."""
     sc = load_scenario(scenario)
     robot = sc.robot()
     q, _ = find_start_configuration(sc, seed=0)
@@ -119,6 +119,26 @@ def test_the_cell_test_agrees_with_the_cells_corners(scenario):
     checker.in_collision(q, features)  # places the end frames at q
     rng = np.random.default_rng(11)
     radius = FEATURE_RADIUS
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+
+    def near_in_world(limb, hold, points):
+        """The definition in world coordinates, with this test's own kinematics: a point
+        contact's point (where q puts it) and its hold both within the radius; a sole's
+        polygon where q puts it and where the hold places it both within the radius
+        (``distance_to_polygon``, a formula of its own)."""
+        geometry = robot.contact_geometry[limb]
+        M = data.oMf[robot.limb_frames[limb]]
+        if geometry.is_surface:
+            placed = geometry.local_points @ M.rotation.T + M.translation
+            target = (geometry.local_points @ geometry.target_rotation(hold).T
+                      + geometry.target_position(hold))
+            return ((distance_to_polygon(points, placed) <= radius)
+                    & (distance_to_polygon(points, target) <= radius))
+        contact = M.rotation @ geometry.centre + M.translation - geometry.radius * hold.nu
+        return ((np.linalg.norm(points - contact, axis=1) <= radius)
+                & (np.linalg.norm(points - hold.r, axis=1) <= radius))
     unit = np.array(list(itertools.product((0.0, 1.0), repeat=3)))
     agreed = {True: 0, False: 0}
     for limb, holds in features.items():
@@ -131,7 +151,7 @@ def test_the_cell_test_agrees_with_the_cells_corners(scenario):
                 a = foot + rng.normal(0.0, radius, 3) - 0.5 * size
                 z = a + size
                 corners = c + (a + unit * (z - a)) @ R.T
-                want = any(bool(np.all(checker._near_feature(limb, hold, corners, radius)))
+                want = any(bool(np.all(near_in_world(limb, hold, corners)))
                            for hold in holds)
                 assert test(a, z) is want
                 agreed[want] += 1
@@ -142,8 +162,9 @@ def test_the_cell_test_agrees_with_the_cells_corners(scenario):
 def test_witnesses_change_no_verdict_and_lie_on_the_geometry(scenario):
     """The exact rule's witnesses (coal's contact points on the geometry, FEATURE_WITNESSES)
     only shortcut the cells: on configurations pressed into the terrain (the start stance's,
-    lowered by up to 6 mm and bent), the rule with them refuses exactly what it refuses
-    without them; and each witness point lies on its geometry (its signed distance to the
+    lowered by up to 6 mm, and bent a little or a lot), the rule with them refuses exactly
+    what it refuses without them, and they settle some of its calls; and each witness point
+    lies on its geometry (its signed distance to the
     placed shape is zero), so a violation it reports is a point of the robot."""
     sc = load_scenario(scenario)
     robot = sc.robot()
@@ -152,16 +173,35 @@ def test_witnesses_change_no_verdict_and_lie_on_the_geometry(scenario):
     with_witnesses = CollisionChecker(robot, sc.terrain)
     without = CollisionChecker(robot, sc.terrain)
     without._witness_request = coal.CollisionRequest()  # no contacts asked: the cells alone
+    # Count the calls the witnesses settled: those that asked no cell test at all.
+    settled = []
+    real = with_witnesses._cell_test
+    calls = {"cells": 0}
+
+    def counting_cell_test(*args):
+        calls["cells"] += 1
+        return real(*args)
+    with_witnesses._cell_test = counting_cell_test
+    real_rule = with_witnesses._exact_feature_violation
+
+    def counting_rule(*args):
+        before = calls["cells"]
+        out = real_rule(*args)
+        settled.append(out is not None and calls["cells"] == before
+                       and out.depth < PENETRATION_TOLERANCE)
+        return out
+    with_witnesses._exact_feature_violation = counting_rule
     rng = np.random.default_rng(4)
     verdicts = []
-    for _ in range(80):
+    for k in range(80):
         q = q0.copy()
         q[2] -= rng.uniform(0.0, 0.006)
-        q[7:] += rng.normal(0.0, 0.03, len(q) - 7)
+        q[7:] += rng.normal(0.0, 0.03 if k % 2 else 0.2, len(q) - 7)  # pressed; and bent
         a = with_witnesses.in_collision(q, features)
         assert a == without.in_collision(q, features)
         verdicts.append(a)
     assert 0 < sum(verdicts) < len(verdicts)  # both verdicts exercised
+    assert sum(settled) > 0  # the witnesses did settle some calls
     # Witness points on the geometry: the tibia (a cylinder) pressed 2 mm into a cube's edge.
     climber = load_scenario("climber-wall")
     q, _ = find_start_configuration(climber, seed=0)

@@ -74,10 +74,13 @@ def test_stances_of_one_robot_sharing_a_kinematics_pass_answer_as_if_alone():
             ref = StanceKinematics(robot, terrain, stance)
             ref._pass = _KinematicsPass(robot)
             alone[key].append(answers(ref, x))
-    # Interleaved, back and forth, on one robot.
-    for i in list(range(len(xs))) + list(range(len(xs)))[::-1]:
-        for key, kin in (("one", one), ("two", two), ("one", one)):
-            for got, want in zip(answers(kin, xs[i]), alone[key][i], strict=True):
+    # Interleaved on one robot, each stance at its own x in turn (the pass moves with every
+    # query), back and forth.
+    order = list(range(len(xs))) + list(range(len(xs)))[::-1]
+    for i in order:
+        j = (i + 1) % len(xs)
+        for key, kin, k in (("one", one, i), ("two", two, j), ("one", one, i), ("two", two, j)):
+            for got, want in zip(answers(kin, xs[k]), alone[key][k], strict=True):
                 np.testing.assert_allclose(got, want, atol=1e-12)
 
 
