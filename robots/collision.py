@@ -70,14 +70,10 @@ from .simplified_geometry import (
 )
 from .terrain import Hold, Terrain
 
-SAMPLE_SPACING: float = 0.005
-"""Spacing (m) of the points sampled on the surface of the geometries tested with the feature
-rule; penetration between samples is under spacing²/(8·curvature radius)."""
-
 COAL_DISTANCE_TOLERANCE: float = 1e-5
 """Security margin (m) of an active limb's end-body geometry (not a sphere) against a terrain
-box: coal reports the pair, and the feature rule examines its samples, when they are closer
-than this (a margin over the accuracy of coal's GJK); farther apart, no sample can be inside."""
+box: coal reports the pair, and the feature rule examines it, when they are closer than this (a
+margin over the accuracy of coal's GJK); farther apart, no part of the geometry can be inside."""
 
 CELL_FLOOR: float = 1e-9
 """Least side (m) of a cell handed to coal (:meth:`CollisionChecker._cell_touches`): a flat
@@ -232,99 +228,23 @@ def _reach(robot: Robot, gm: pin.GeometryModel) -> float | None:
     return reach
 
 
-def _fibonacci_sphere(radius: float, spacing: float) -> np.ndarray:
-    n = max(12, math.ceil(4 * math.pi * radius ** 2 / spacing ** 2))
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    phi = math.pi * (1 + 5 ** 0.5) * k
-    rho = np.sqrt(1 - z ** 2)
-    return radius * np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
-
-
-def _disc(radius: float, spacing: float, z: float) -> np.ndarray:
-    pts = [np.array([[0.0, 0.0, z]])]
-    rings = max(1, math.ceil(radius / spacing))
-    for i in range(1, rings + 1):
-        r = radius * i / rings
-        m = max(6, math.ceil(2 * math.pi * r / spacing))
-        a = 2 * math.pi * np.arange(m) / m
-        pts.append(np.column_stack([r * np.cos(a), r * np.sin(a), np.full(m, z)]))
-    return np.vstack(pts)
-
-
-def _tube(radius: float, length: float, spacing: float) -> np.ndarray:
-    m = max(6, math.ceil(2 * math.pi * radius / spacing))
-    rows = max(2, math.ceil(length / spacing) + 1)
-    a = 2 * math.pi * np.arange(m) / m
-    z = np.linspace(-length / 2, length / 2, rows)
-    A, Z = np.meshgrid(a, z)
-    return np.column_stack([radius * np.cos(A.ravel()), radius * np.sin(A.ravel()), Z.ravel()])
-
-
-def _triangles(vertices: np.ndarray, triangles: np.ndarray, spacing: float) -> np.ndarray:
-    """Mesh vertices, points along every edge at most ``spacing`` apart, and points inside
-    every triangle at a density of about 1 per spacing² (a fixed low-discrepancy pattern)."""
-    pts = [vertices]
-    if not len(triangles):
-        return vertices
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    for p, q in ((a, b), (b, c), (c, a)):
-        length = np.linalg.norm(q - p, axis=1)
-        n = np.ceil(length / spacing).astype(int)
-        for i in np.flatnonzero(n > 1):
-            t = np.arange(1, n[i]) / n[i]
-            pts.append(p[i] + np.outer(t, q[i] - p[i]))
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    count = np.floor(area / spacing ** 2).astype(int)
-    for i in np.flatnonzero(count > 0):
-        k = np.arange(count[i]) + 0.5
-        u = (k * 0.7548776662466927) % 1.0  # the plastic number's R2 sequence
-        v = (k * 0.5698402909980532) % 1.0
-        flip = u + v > 1
-        u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-        pts.append(a[i] + np.outer(u, b[i] - a[i]) + np.outer(v, c[i] - a[i]))
-    return np.vstack(pts)
-
-
-def surface_samples(geometry, spacing: float = SAMPLE_SPACING) -> np.ndarray:
-    """Points (k × 3, m) on the surface of a coal geometry, in its own frame."""
+def bounding_radius(geometry) -> float:
+    """Radius (m) of the smallest sphere about a coal geometry's own origin that holds it: a
+    mesh's farthest vertex (a point of a triangle is no farther than its corners), a
+    primitive's farthest point."""
     kind = type(geometry).__name__
     if kind == "Sphere":
-        return _fibonacci_sphere(geometry.radius, spacing)
+        return float(geometry.radius)
     if kind == "Cylinder":
-        h = 2 * geometry.halfLength
-        return np.vstack([_tube(geometry.radius, h, spacing),
-                          _disc(geometry.radius, spacing, h / 2),
-                          _disc(geometry.radius, spacing, -h / 2)])
+        return math.hypot(geometry.radius, geometry.halfLength)
     if kind == "Capsule":
-        h = 2 * geometry.halfLength
-        cap = _fibonacci_sphere(geometry.radius, spacing)
-        top, bottom = cap[cap[:, 2] >= 0], cap[cap[:, 2] < 0]
-        return np.vstack([_tube(geometry.radius, h, spacing), top + [0, 0, h / 2],
-                          bottom - [0, 0, h / 2]])
+        return float(geometry.radius + geometry.halfLength)
     if kind == "Box":
-        half = np.asarray(geometry.halfSide, dtype=float)
-        pts = []
-        for axis in range(3):
-            others = [a for a in range(3) if a != axis]
-            g = [np.linspace(-half[a], half[a], max(2, math.ceil(2 * half[a] / spacing) + 1))
-                 for a in others]
-            U, V = np.meshgrid(*g)
-            for sign in (-1.0, 1.0):
-                p = np.empty((U.size, 3))
-                p[:, axis] = sign * half[axis]
-                p[:, others[0]] = U.ravel()
-                p[:, others[1]] = V.ravel()
-                pts.append(p)
-        return np.vstack(pts)
+        return float(np.linalg.norm(geometry.halfSide))
     if hasattr(geometry, "vertices"):
-        vertices = np.asarray(geometry.vertices(), dtype=float)
-        count = int(getattr(geometry, "num_tris", 0))
-        triangles = np.array([[t[0], t[1], t[2]] for t in
-                              (geometry.tri_indices(i) for i in range(count))],
-                             dtype=int).reshape(-1, 3)
-        return _triangles(vertices, triangles, spacing)
-    raise NotImplementedError(f"no surface sampling for {kind} geometries")
+        return float(np.max(np.linalg.norm(np.asarray(geometry.vertices(), dtype=float),
+                                           axis=1)))
+    raise NotImplementedError(f"no bounding radius for {kind} geometries")
 
 
 def distance_to_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -455,10 +375,10 @@ class CollisionChecker:
         self._piece_centre = np.array([c for c, _, _ in pieces]).reshape(-1, 3)
         self._piece_rotation = np.array([R for _, R, _ in pieces]).reshape(-1, 3, 3)
         self._piece_half = np.array([h for _, _, h in pieces]).reshape(-1, 3)
-        # Geometries of each limb's end body, with their surface samples.
+        # Geometries of each limb's end body: the exact ones the feature rule tests, their
+        # bounding radii and local bounding boxes.
         self.limb_bodies: dict[str, list[int]] = {}
-        self._samples: dict[int, np.ndarray] = {}
-        self._sample_radius: dict[int, float] = {}
+        self._bounding_radius: dict[int, float] = {}
         self._sphere_radius: dict[int, float] = {}
         self._feature_shape: dict[int, tuple[coal.CollisionGeometry, np.ndarray]] = {}
         for limb, fid in robot.limb_frames.items():
@@ -466,11 +386,8 @@ class CollisionChecker:
             self.limb_bodies[limb] = [g for g in robot_geoms
                                       if gm.geometryObjects[g].parentJoint in subtree]
             for g in self.limb_bodies[limb]:
-                # The feature rule samples the exact geometry (its coal pre-test, the hull).
-                pts = surface_samples(exact.geometryObjects[g].geometry)
-                self._samples[g] = pts
-                self._sample_radius[g] = float(np.max(np.linalg.norm(pts, axis=1)))
                 geo = exact.geometryObjects[g].geometry
+                self._bounding_radius[g] = bounding_radius(geo)
                 if type(geo).__name__ == "Sphere":
                     self._sphere_radius[g] = float(geo.radius)
                 geo.computeLocalAABB()
@@ -515,7 +432,7 @@ class CollisionChecker:
         security margins: the collision one (the hulls' margin, or none) while the limb is not
         active, and the feature rule's while it is: a sphere is reported when more than
         SURFACE_TOLERANCE into a box, another geometry (its hull) when within
-        COAL_DISTANCE_TOLERANCE of one (apart, none of its samples can be inside)."""
+        COAL_DISTANCE_TOLERANCE of one (apart, no part of it can be inside)."""
         gd = self.geometry_data
         npairs = len(self.geometry_model.collisionPairs)
         self._feature_of_pair: list[tuple[str, int, int] | None] = [None] * npairs
@@ -650,7 +567,7 @@ class CollisionChecker:
                 if obj.parentJoint != frame.parentJoint:
                     continue
                 fMg = frame.placement.actInv(obj.placement)
-                reach = float(np.linalg.norm(fMg.translation)) + self._sample_radius[g]
+                reach = float(np.linalg.norm(fMg.translation)) + self._bounding_radius[g]
                 bodies.append((g, fMg, _placement_slack(reach)))
                 self._end_radius[limb] = max(self._end_radius.get(limb, 0.0), reach)
             self._rigid_end[limb] = bodies
@@ -692,7 +609,7 @@ class CollisionChecker:
             for gb, Mb, sb in placed_b:
                 if frozenset((ga, gb)) not in self._self_pairs_tested or \
                         math.dist(Ma.translation, Mb.translation) > \
-                        self._sample_radius[ga] + self._sample_radius[gb]:
+                        self._bounding_radius[ga] + self._bounding_radius[gb]:
                     continue  # not tested, or their bounding spheres apart
                 Ta = coal.Transform3s(Ma.rotation, Ma.translation)
                 Tb = coal.Transform3s(Mb.rotation, Mb.translation)

@@ -91,3 +91,41 @@ def _assert_pairs_follow_the_kept_boxes(checker: CollisionChecker) -> None:
     for k, pair in enumerate(checker.geometry_model.collisionPairs):
         boxes = [box_of[g] for g in (pair.first, pair.second) if g in box_of]
         assert active[k] == all(bool(checker._box_kept[b]) for b in boxes), k
+
+
+def test_bounding_radius_is_the_farthest_point_of_each_primitive_and_mesh():
+    """``bounding_radius`` (the culling and clash filters' sphere about a geometry's origin)
+    against points drawn on each primitive's surface here (their largest norm reaches it to
+    within the sampling, none exceeds it) and on TALOS's foot mesh (its triangles' points)."""
+    import coal
+
+    from robots import load
+    from robots.collision import bounding_radius
+
+    rng = np.random.default_rng(0)
+    u = rng.uniform(0.0, 2 * np.pi, 20000)
+    s = rng.uniform(-1.0, 1.0, 20000)
+    rim = np.column_stack([np.cos(u), np.sin(u), np.sign(s)])  # a cylinder's rims
+    shapes = {
+        "sphere": (coal.Sphere(0.03), 0.03 * np.column_stack(
+            [np.sqrt(1 - s ** 2) * np.cos(u), np.sqrt(1 - s ** 2) * np.sin(u), s])),
+        "cylinder": (coal.Cylinder(0.02, 0.3), rim * [0.02, 0.02, 0.15]),
+        "capsule": (coal.Capsule(0.02, 0.3), np.column_stack(
+            [0.02 * np.sqrt(1 - s ** 2) * np.cos(u), 0.02 * np.sqrt(1 - s ** 2) * np.sin(u),
+             0.15 * np.sign(s) + 0.02 * s])),
+        "box": (coal.Box(0.1, 0.2, 0.3), np.sign(rng.normal(size=(20000, 3))) * [0.05, 0.1, 0.15]),
+    }
+    for name, (shape, points) in shapes.items():
+        norms = np.linalg.norm(points, axis=1)
+        assert norms.max() <= bounding_radius(shape) + 1e-12, name
+        assert norms.max() == pytest.approx(bounding_radius(shape), rel=1e-3), name
+    robot = load("talos")
+    cm = robot.collision_model
+    mesh = next(o.geometry for o in cm.geometryObjects
+                if "leg_left_6" in o.name and hasattr(o.geometry, "vertices"))
+    vertices = np.asarray(mesh.vertices(), dtype=float)
+    triangles = np.array([[t[0], t[1], t[2]] for t in map(mesh.tri_indices, range(mesh.num_tris))])
+    w = rng.dirichlet(np.ones(3), len(triangles))
+    inside = np.einsum("tk,tkj->tj", w, vertices[triangles])  # a point of every triangle
+    assert np.linalg.norm(inside, axis=1).max() <= bounding_radius(mesh) + 1e-12
+    assert np.linalg.norm(vertices, axis=1).max() == pytest.approx(bounding_radius(mesh))
