@@ -441,8 +441,12 @@ class StancePlanner(TransitionSampling):
         (docs/NOTES.md, session 23). A fallback that rarely works is mostly skipped, one
         that works as often as not mostly run, with no constant tuned to either: a skipped
         fallback is a transition failed, which the search replaces by another."""
-        s = self.stats
-        return bool(self.rng.random() < (s.fallbacks_found + 1) / (s.fallbacks_tried + 2))
+        return self._drawn_by_success(self.stats.fallbacks_found, self.stats.fallbacks_tried)
+
+    def _drawn_by_success(self, found: int, tried: int) -> bool:
+        """A draw that is true with probability (found + 1)/(tried + 2): Laplace's estimate of
+        a try's success rate from this search's own tries (even odds before the first)."""
+        return bool(self.rng.random() < (found + 1) / (tried + 2))
 
     def _later_planner_worth_trying(self) -> bool:
         """Whether a one-step motion's portfolio runs its next planner once the first found
@@ -457,7 +461,7 @@ class StancePlanner(TransitionSampling):
         RRTConnect's 0.2 s, and a motion not found is a transition failed, which the search
         replaces by another (docs/NOTES.md, session 24)."""
         s = self.stats
-        if self.rng.random() < (s.later_planners_found + 1) / (s.later_planners_tried + 2):
+        if self._drawn_by_success(s.later_planners_found, s.later_planners_tried):
             return True
         s.later_planners_skipped += 1
         return False
