@@ -394,9 +394,9 @@ class CollisionChecker:
                 low = np.array(geo.aabb_local.min_, dtype=float)
                 high = np.array(geo.aabb_local.max_, dtype=float)
                 self._feature_shape[g] = (geo, low + _CELL_CORNERS * (high - low))
-        self.broadphase = BROAD_PHASE(robot.model, gm, self.geometry_data)
-        self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
         self._feature_tables()
+        self._broad_phases()
+        self._first_hit = pin.CollisionCallBackDefault(gm, self.geometry_data, True)
         # A pair is confirmed on the exact geometries when the broad phase reports it within
         # the security margin: hulls (and the margin) are the filter, the meshes and
         # primitives, with contacts, the verdict.
@@ -425,6 +425,79 @@ class CollisionChecker:
         self.checks = 0
         self._culling_tables()
         self._clash_tables()
+
+    # ------------------------------------------------------------------ broad phase
+    def _broad_phases(self) -> None:
+        """Two broad phases over the one geometry model's indexing, whose objects the
+        callback on that model (:attr:`geometry_model`, :attr:`geometry_data`) judges: the
+        robot's (:attr:`broadphase`: its geometries, the self pairs only), updated at every
+        query, and the terrain's (:attr:`terrain_broadphase`: the kept pieces), static,
+        updated only when culling changes what it holds. A query asks the robot's against
+        itself and against the terrain's.
+
+        Why: Pinocchio's update walks every pair of its model to find each object's
+        security margin, about 45 instructions a pair: on climber-wall (1 281 pairs, 21
+        robot geometries, 69 terrain pieces) a third of the whole validity check, and the
+        terrain pieces' bounds were recomputed at every query although they never move.
+        The robot's model here has the self pairs alone (108 on the climber).
+
+        Each has a model of its own that shares the whole model's geometries (which the
+        callback checks) and numbering: the robot's holds the robot's geometries, which come
+        first, and the self pairs, which come first too (Pinocchio's update reads the whole
+        model's data by those indices); the terrain's is a copy of the whole model
+        (``pin.GeometryModel``'s copy shares the geometries and has its own flags) whose
+        robot geometries are zero-volume spheres, which the broad phase leaves out, so that
+        a pair (one per piece, with such a sphere) can give every piece its inflation, in a
+        data of its own: the largest security margin plus break distance of any terrain pair
+        in either of its states (collision or feature rule). A robot geometry and a piece
+        are then reported whenever their bounds are closer than any margin of theirs, as by
+        one manager over the whole model (which inflates each side by half of it)."""
+        gm, gd = self.geometry_model, self.geometry_data
+        pairs = list(gm.collisionPairs)
+        terrain = set(self.terrain_geoms)
+        robot_side = [g for g in range(gm.ngeoms) if g not in terrain]  # exact copies too
+        if robot_side != list(range(len(robot_side))) or any(
+                p.first in terrain or p.second in terrain for p in pairs[:self.self_pairs]):
+            raise AssertionError("the robot's geometries and self pairs must come first")
+        # The robot's: its geometries alone (the same indices: they come first), sharing
+        # the geometries, and the self pairs (the first ones, the same indices).
+        robot_gm = pin.GeometryModel()
+        for g in robot_side:
+            robot_gm.addGeometryObject(gm.geometryObjects[g])
+        for pair in pairs[:self.self_pairs]:
+            robot_gm.addCollisionPair(pair)
+        requests = gd.collisionRequests
+        inflation = max([0.0] + [requests[k].break_distance + max(m, 0.0)
+                                 for k in range(self.self_pairs, len(pairs))
+                                 for m in (self._collision_margin[k], self._feature_margin[k])])
+        terrain_gm = pin.GeometryModel(gm)
+        terrain_gm.removeAllCollisionPairs()
+        point = coal.Sphere(0.0)
+        point.computeLocalAABB()
+        for g in robot_side:
+            terrain_gm.geometryObjects[g].geometry = point
+        if robot_side:
+            for t in self.terrain_geoms:
+                terrain_gm.addCollisionPair(pin.CollisionPair(robot_side[0], t))
+        terrain_gd = pin.GeometryData(terrain_gm)
+        for r in terrain_gd.collisionRequests:
+            # Pinocchio inflates by half of security margin plus break distance.
+            r.security_margin = r.break_distance = inflation
+        pin.updateGeometryPlacements(self._model, self._data, terrain_gm, terrain_gd)
+        self._robot_gm, self._terrain_gm, self._terrain_gd = robot_gm, terrain_gm, terrain_gd
+        self.broadphase = BROAD_PHASE(self._model, robot_gm, gd)
+        self.terrain_broadphase = BROAD_PHASE(self._model, terrain_gm, terrain_gd)
+        self.terrain_broadphase.update(False)
+
+    def _broad_phase_hit(self) -> bool:
+        """Whether the broad phases report a pair (its index in :attr:`_first_hit`) at the
+        placements of the last query: the robot against the terrain, then against itself.
+        The managers' own collide, not pin.computeCollisions(manager, callback): the same
+        pass (coal resets the callback; its pair index is read from the callback, not from
+        GeometryData), without Boost.Python trying that function's dozen overloads first
+        (~2.5 µs a call on the climber)."""
+        hit, robot = self._first_hit, self.broadphase
+        return robot.collide(self.terrain_broadphase, hit) or robot.collide(hit)
 
     # ------------------------------------------------------------------ pairs
     def _feature_tables(self) -> None:
@@ -464,17 +537,10 @@ class CollisionChecker:
                              else reach + CULL_SLACK + max(margin, 0.0) + CULL_CUSHION)
         self._box_kept = np.ones(len(self.terrain_geoms), dtype=bool)
         self._cull_centre: list[float] | None = None
-        # Which pairs are active, as GeometryData.setActiveCollisionPairs reads it (upper
-        # triangle, geometry × geometry): those active when built, but the boxes' set aside.
-        gm, gd = self.geometry_model, self.geometry_data
-        self._pair_map_built = np.zeros((gm.ngeoms, gm.ngeoms), dtype=bool)
-        for pair, active in zip(gm.collisionPairs, gd.activeCollisionPairs, strict=True):
-            i, j = sorted((pair.first, pair.second))
-            self._pair_map_built[i, j] = bool(active)
-        self._box_geoms = np.array(self.terrain_geoms, dtype=int)
 
     def _cull(self, q: np.ndarray) -> None:
-        """Set aside (``disableCollision``) the terrain boxes out of the robot's reach at q.
+        """Set aside (out of the terrain's broad phase) the terrain boxes out of the robot's reach
+        at q.
 
         Boxes are culled around a centre, the root's position when it was last done, and
         kept when within :attr:`_cull_radius` of it; while the root stays within CULL_SLACK of
@@ -496,41 +562,25 @@ class CollisionChecker:
         self._cull_centre = root
 
     def _set_kept(self, kept: np.ndarray) -> None:
-        """Enable the terrain boxes flagged in ``kept``, disable the others.
+        """Register the terrain pieces flagged in ``kept`` in the terrain's broad phase,
+        unregister the others (:attr:`terrain_broadphase`, which is updated only here).
 
-        The broad phase unregisters a disabled object after it has recomputed the bounds of
-        the others, and coal's SSaP finds the object by a binary search over the bounds as
-        they were last sorted: with the robot moved since, the search can miss it and the
-        manager's lists go corrupt (a segmentation fault). So the manager is first updated
-        (sorted) at the current placements, and updated again at the same placements with the
-        new flags.
-
-        The pairs of a box set aside are deactivated too (one C++ pass,
-        ``setActiveCollisionPairs``): every broad-phase update walks all pairs to find each
-        object's security margin, and an inactive pair is passed over at its first test,
-        before the two geometry objects are read (on climber-wall before its wall was cut in
-        pieces, 666 of 1 162 pairs were culled boxes'; with the manager's own ``collide``,
-        :meth:`in_collision_at_kinematics`, 264 k → 227 k instructions per check, callgrind,
-        docs/NOTES.md session 12)."""
+        A manager unregisters a disabled object after it has recomputed the bounds of the
+        others, and coal's SSaP finds the object by a binary search over the bounds as they
+        were last sorted: were they to have moved since, the search could miss it and the
+        manager's lists go corrupt (a segmentation fault). The pieces never move, but the
+        manager is first updated (sorted) at their placements all the same, then again with
+        the new flags."""
         changed = np.flatnonzero(kept != self._box_kept)
         self._box_kept = kept
         if not len(changed):
             return
-        self.broadphase.update(False)
-        objects = self.geometry_model.geometryObjects
+        terrain = self.terrain_broadphase
+        terrain.update(False)
+        objects = self._terrain_gm.geometryObjects
         for b in changed:
             objects[self.terrain_geoms[b]].disableCollision = not bool(kept[b])
-        pair_map = self._pair_map_built.copy()
-        culled = self._box_geoms[~kept]
-        pair_map[:, culled] = False
-        pair_map[culled, :] = False
-        self.geometry_data.setActiveCollisionPairs(self.geometry_model, pair_map, True)
-        self.broadphase.update(False)
-
-    def _uncull(self) -> None:
-        """Bring every terrain box back (the next :meth:`_cull` culls afresh)."""
-        self._set_kept(np.ones(len(self.terrain_geoms), dtype=bool))
-        self._cull_centre = None
+        terrain.update(False)
 
     def _activate(self, limbs: frozenset[str]) -> None:
         """Put the terrain pairs of these limbs' end bodies under the feature rule."""
@@ -883,7 +933,7 @@ class CollisionChecker:
         features = self._prepare(q, features)
         _update_placements(self._model, self._data, self.geometry_model, self.geometry_data, q)
         self.broadphase.update(False)
-        return self.broadphase.collide(self._first_hit) and self._confirmed(features)
+        return self._broad_phase_hit() and self._confirmed(features)
 
     def in_collision_at_kinematics(self, q: np.ndarray,
                                    features: ActiveFeatures | None = None) -> bool:
@@ -893,11 +943,7 @@ class CollisionChecker:
         features = self._prepare(q, features)
         _update_placements(self._model, self._data, self.geometry_model, self.geometry_data)
         self.broadphase.update(False)
-        # The manager's own collide, not pin.computeCollisions(manager, callback): the same
-        # pass (coal resets the callback; its pair index is read from the callback, not from
-        # GeometryData), without Boost.Python trying that function's dozen overloads first
-        # (~2.5 µs a call on the climber).
-        return self.broadphase.collide(self._first_hit) and self._confirmed(features)
+        return self._broad_phase_hit() and self._confirmed(features)
 
     def _prepare(self, q: np.ndarray, features: ActiveFeatures | None) -> ActiveFeatures:
         """Before a query at q: the features' limbs activated (compared by their keys, no set
@@ -940,7 +986,7 @@ class CollisionChecker:
                     self.hull_false_hits += 1
                 gd.deactivateCollisionPair(k)
                 set_aside.append(k)
-                if not self.broadphase.collide(self._first_hit):
+                if not self._broad_phase_hit():
                     return False
         finally:
             for k in set_aside:
@@ -952,7 +998,6 @@ class CollisionChecker:
         once (a box cut in pieces is named once)."""
         features = features or {}
         self._activate(frozenset(features))
-        self._uncull()  # this pass reads every pair's result: none may be stale
         pin.computeCollisions(self.robot.model, self._data, self.geometry_model,
                               self.geometry_data, q, False)
         out = []

@@ -71,9 +71,8 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
             pin.forwardKinematics(robot.model, culled.data, q)
             verdict = culled.in_collision_at_kinematics(q, features)
         assert verdict == expected, i
-        assert culled.broadphase.check()  # its object lists match the enabled boxes
         if i % 10 == 8:
-            _assert_pairs_follow_the_kept_boxes(culled)
+            _assert_broad_phases_follow_the_kept_boxes(culled)
         if i % 10 == 9:  # every box back, and placed at q without the broad phase
             assert bool(culled.colliding_pairs(q, features)) == expected
         rejected += verdict
@@ -83,14 +82,19 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
         assert set_aside > 250  # boxes were culled: the test tests it
 
 
-def _assert_pairs_follow_the_kept_boxes(checker: CollisionChecker) -> None:
-    """A set-aside box's pairs are inactive (the broad phase's margin pass skips them), every
-    other pair is active: none left inactive by a reported pair set aside in a query."""
-    box_of = {t: b for b, t in enumerate(checker.terrain_geoms)}
-    active = checker.geometry_data.activeCollisionPairs
-    for k, pair in enumerate(checker.geometry_model.collisionPairs):
-        boxes = [box_of[g] for g in (pair.first, pair.second) if g in box_of]
-        assert active[k] == all(bool(checker._box_kept[b]) for b in boxes), k
+def _assert_broad_phases_follow_the_kept_boxes(checker: CollisionChecker) -> None:
+    """The terrain's broad phase holds the kept pieces and nothing else, the robot's the
+    robot's geometries and nothing else, both managers' lists are consistent, and every pair
+    is active (none left inactive by a reported pair set aside in a query)."""
+    terrain = set(checker.terrain_geoms)
+    kept = {t for t, k in zip(checker.terrain_geoms, checker._box_kept, strict=True) if k}
+    ngeoms = checker.geometry_model.ngeoms
+    held = checker.terrain_broadphase.getCollisionObjectStatus()
+    assert {g for g in range(ngeoms) if held[g]} == kept
+    held = checker.broadphase.getCollisionObjectStatus()
+    assert len(held) == ngeoms - len(terrain) and all(held)
+    assert checker.broadphase.check() and checker.terrain_broadphase.check()
+    assert all(checker.geometry_data.activeCollisionPairs)
 
 
 def test_bounding_radius_is_the_farthest_point_of_each_primitive_and_mesh():

@@ -165,7 +165,9 @@ def test_witnesses_change_no_verdict_and_lie_on_the_geometry(scenario):
     lowered by up to 6 mm, and bent a little or a lot), the rule with them refuses exactly
     what it refuses without them, and they settle some of its calls; and each witness point
     lies on its geometry (its signed distance to the
-    placed shape is zero), so a violation it reports is a point of the robot."""
+    placed shape is zero), so a violation it reports is a point of the robot. Compared on the
+    whole query and on every feature pair coal reports (:meth:`CollisionChecker.
+    feature_violations`)."""
     sc = load_scenario(scenario)
     robot = sc.robot()
     q0, _ = find_start_configuration(sc, seed=0)
@@ -200,6 +202,10 @@ def test_witnesses_change_no_verdict_and_lie_on_the_geometry(scenario):
         a = with_witnesses.in_collision(q, features)
         assert a == without.in_collision(q, features)
         verdicts.append(a)
+        # Every feature pair coal reports, judged by the rule (a query stops at its first
+        # violation, which a cheaper test may find before the exact rule runs).
+        assert ([(v.geometry, v.terrain) for v in with_witnesses.feature_violations(features)]
+                == [(v.geometry, v.terrain) for v in without.feature_violations(features)])
     assert 0 < sum(verdicts) < len(verdicts)  # both verdicts exercised
     assert sum(settled) > 0  # the witnesses did settle some calls
     # Witness points on the geometry: the tibia (a cylinder) pressed 2 mm into a cube's edge.
