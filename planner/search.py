@@ -177,6 +177,17 @@ class SearchStats:
     sample's other CM targets are then skipped: :meth:`TransitionSampling._sample`)."""
     random_samples: int = 0
     random_successes: int = 0
+    random_after_invalid_tried: int = 0
+    """Transition samples that went on to random samples after every guided target was
+    reached and found invalid (:meth:`TransitionSampling._random_samples_worth_trying`) ..."""
+    random_after_invalid_found: int = 0
+    """... and those the random samples found a transition for."""
+    random_after_unreachable_tried: int = 0
+    """The same after the guided targets' contacts were out of reach ..."""
+    random_after_unreachable_found: int = 0
+    """... and those found."""
+    random_phases_skipped: int = 0
+    """Random samples not run, drawn against their success rate so far."""
     time_total: float = 0.0
     time_sampling: float = 0.0
     time_one_step: float = 0.0

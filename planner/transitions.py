@@ -111,6 +111,36 @@ class TransitionSampling:
         """TEST-SAMPLE cache of a stance, for CM targets (the planner's)."""
         raise NotImplementedError
 
+    def _drawn_by_success(self, found: int, tried: int) -> bool:
+        """True with probability (found + 1)/(tried + 2) (the planner's)."""
+        raise NotImplementedError
+
+    def _random_samples_worth_trying(self, unreachable: bool) -> bool:
+        """Whether a transition sample whose guided targets all failed goes on to its random
+        samples (:meth:`_sample`), drawn against the success rate of those so far in this
+        search, counted apart for the two ways the guided targets fail (their contacts out
+        of reach from where they start, or reached and every one invalid), by Laplace's
+        rule as the swing fallback and the later planner are
+        (:meth:`planner.StancePlanner._drawn_by_success`).
+
+        Their success rate is the robot's and the terrain's: counted inside real searches
+        (single searches, seeds 1-4, session 25), on talos-stairs 17 of 411 after invalid
+        targets and 40 of 393 after unreachable ones found a transition, on
+        climber-traverse 12 of 343 and 4 of 133, each costing two projections from random
+        starts (about 15 ms on TALOS, a fifth of those searches' sampling time). A skipped
+        one is a transition failed, which the search replaces by another
+        (docs/NOTES.md, session 25)."""
+        s = self.stats
+        if unreachable:
+            drawn = self._drawn_by_success(s.random_after_unreachable_found,
+                                           s.random_after_unreachable_tried)
+        else:
+            drawn = self._drawn_by_success(s.random_after_invalid_found,
+                                           s.random_after_invalid_tried)
+        if not drawn:
+            s.random_phases_skipped += 1
+        return drawn
+
     def _cm_targets(self, contacts: Contacts, near: np.ndarray, count: int) -> list[np.ndarray]:
         """CM targets inside the inner polygon of ``contacts``'s cache, close to ``near``: the
         polygon's point nearest to it moved CM_TARGET_INSET inwards, then random points
@@ -142,7 +172,9 @@ class TransitionSampling:
                 cm_contacts: Contacts, keep_cm: bool = False) -> np.ndarray | None:
         """A configuration on ``kin``'s manifold, valid for ``check``, near ``x_from``.
 
-        Guided first (CM targets inside the region of ``cm_contacts``), then random.
+        Guided first (CM targets inside the region of ``cm_contacts``), then random: always
+        when there were no guided targets, else as often as such random samples have found
+        transitions (:meth:`_random_samples_worth_trying`).
         """
         t0 = time.perf_counter()
         profile = check.profile
@@ -156,6 +188,7 @@ class TransitionSampling:
                                                 self.settings.transition_samples)
                 except SolverError:  # the guide only advises: sample at random instead
                     self.stats.guide_failures += 1
+            unreachable = False
             for target in targets:
                 self.stats.guided_samples += 1
                 with Stage(profile, "ik"):
@@ -168,6 +201,7 @@ class TransitionSampling:
                     # the others fail too (none of 1109 did, paired, on six searches of four
                     # scenarios; docs/NOTES.md, session 11). Random starts may still reach.
                     self.stats.guided_unreachable += 1
+                    unreachable = True
                     break
                 if check(res.x):
                     self.stats.guided_successes += 1
@@ -185,6 +219,10 @@ class TransitionSampling:
                     if res.success and check(res.x):
                         self.stats.patient_successes += 1
                         return res.x
+            gated = self.settings.guided and bool(targets) and self.settings.random_samples > 0
+            if gated and not self._random_samples_worth_trying(unreachable):
+                return None
+            found = None
             for _ in range(self.settings.random_samples):
                 self.stats.random_samples += 1
                 with Stage(profile, "projection"):
@@ -192,8 +230,17 @@ class TransitionSampling:
                                              rotation_spread=0.1, attempts=3)
                 if res.success and check(res.x):
                     self.stats.random_successes += 1
-                    return res.x
-            return None
+                    found = res.x
+                    break
+            if gated:
+                s = self.stats
+                if unreachable:
+                    s.random_after_unreachable_tried += 1
+                    s.random_after_unreachable_found += found is not None
+                else:
+                    s.random_after_invalid_tried += 1
+                    s.random_after_invalid_found += found is not None
+            return found
         finally:
             profile.exit()
             self.stats.time_sampling += time.perf_counter() - t0

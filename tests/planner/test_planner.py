@@ -788,10 +788,25 @@ def test_the_later_planner_runs_as_often_as_it_has_found_paths(monkeypatch):
     assert both.path is None and both.planners_run == 2 and "skipped" not in both.reason
 
 
+class _FixedDraw:
+    """The search's generator with ``random()`` (the Laplace draws) fixed at ``u``; every
+    other draw its own."""
+
+    def __init__(self, rng: np.random.Generator, u: float):
+        self._rng, self.u = rng, u
+
+    def random(self) -> float:
+        return self.u
+
+    def __getattr__(self, name: str):
+        return getattr(self._rng, name)
+
+
 def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(monkeypatch):
     """When a transition sample's first projection cannot reach the contacts (a hold beyond
     the leg's reach with the other feet planted), its other CM targets, which differ only in
-    the secondary task, are not tried: one guided projection, then the random samples."""
+    the secondary task, are not tried: one guided projection, then the random samples (when
+    the search's draw runs them: :meth:`TransitionSampling._random_samples_worth_trying`)."""
     import planner.transitions as transitions
 
     sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
@@ -808,6 +823,7 @@ def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(
 
     monkeypatch.setattr(transitions, "project_to_manifold", counting)
     check = planner.validity(rest)
+    planner.rng = _FixedDraw(planner.rng, 0.0)  # the draw runs the random samples
     with check.swinging(limb, [sc.start_stance[limb], far]):
         t2 = planner._sample(planner.kinematics({**rest, limb: far}), x0, check, rest,
                              keep_cm=True)
@@ -815,6 +831,46 @@ def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(
     assert guided == [True]
     assert planner.stats.guided_unreachable == 1
     assert planner.stats.random_samples == planner.settings.random_samples
+    assert (planner.stats.random_after_unreachable_tried,
+            planner.stats.random_after_unreachable_found) == (1, 0)
+
+
+def test_random_samples_run_as_often_as_they_have_found_transitions():
+    """After guided targets that all failed, a transition sample's random samples run when
+    the search's Laplace draw says so, counted apart for targets out of reach and targets
+    reached but invalid; skipped, none is drawn and the skip is counted. Without guided
+    targets (``guided`` off) they always run."""
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
+    foot = robot.limb_positions(robot.to_q(x0))[limb]
+    far = max(range(len(sc.terrain.holds)),
+              key=lambda h: float(np.linalg.norm(sc.terrain.hold(h).r - foot)))
+    stats, check = planner.stats, planner.validity(rest)
+    kin = planner.kinematics({**rest, limb: far})
+
+    rng = planner.rng
+
+    def sample(u: float, guided: bool = True):
+        planner.rng = _FixedDraw(rng, u)
+        planner.settings.guided = guided
+        with check.swinging(limb, [sc.start_stance[limb], far]):
+            return planner._sample(kin, x0, check, rest, keep_cm=True)
+    assert sample(0.99) is None  # above (0 + 1)/(0 + 2): skipped
+    assert (stats.random_phases_skipped, stats.random_samples) == (1, 0)
+    assert stats.random_after_unreachable_tried == 0
+    assert sample(0.0) is None  # below any rate: run, nothing found (out of reach)
+    assert stats.random_samples == planner.settings.random_samples
+    assert (stats.random_after_unreachable_tried, stats.random_after_invalid_tried) == (1, 0)
+    stats.random_after_unreachable_tried = 98
+    assert sample(0.02) is None  # above 1/100 after 98 failures: skipped
+    assert stats.random_phases_skipped == 2
+    stats.random_after_invalid_found, stats.random_after_invalid_tried = 49, 98
+    planner.rng = _FixedDraw(rng, 0.02)
+    assert not planner._random_samples_worth_trying(unreachable=True)  # its own counts
+    assert planner._random_samples_worth_trying(unreachable=False)  # 0.02 < 50/100
+    before = stats.random_samples
+    assert sample(0.99, guided=False) is None  # no guided targets: not drawn, always run
+    assert stats.random_samples == before + planner.settings.random_samples
+    assert stats.random_phases_skipped == 3  # (the draw above, not this sample)
 
 
 def test_a_shorter_stall_window_gives_up_sooner_on_a_hold_out_of_reach_only():
