@@ -34,6 +34,13 @@ SOLUTION_TOLERANCE: float = 1e-6
 """Largest residual (in units of m|g|, scaled lengths) of a solution the solver calls solved:
 equalities, cones and force limits are re-checked on it."""
 
+CERTIFIED_STATUSES = frozenset({clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved})
+"""Solver statuses whose solution is checked as a certificate of equilibrium (its residual at
+most SOLUTION_TOLERANCE): the forces themselves prove the CM is held, whatever label the solver
+puts on them. Clarabel stops at ``AlmostSolved`` when its termination criteria hold only to
+its reduced tolerances: on go2-stones seed 5 of session 25's suite, four margin points of
+three configurations, with forces satisfying every constraint to 1.5e-13."""
+
 
 class Equilibrium(enum.Enum):
     """Answer of one SOCP."""
@@ -166,7 +173,7 @@ class EquilibriumProblem:
                                         self.cones, settings)
         solution = solver.solve()
         status = solution.status
-        if status == clarabel.SolverStatus.Solved:
+        if status in CERTIFIED_STATUSES:
             if self.residual(np.asarray(solution.x), b) <= SOLUTION_TOLERANCE:
                 return Equilibrium.FEASIBLE, str(status)
             return Equilibrium.SOLVER_FAILED, f"{status} with residual above tolerance"

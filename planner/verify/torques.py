@@ -33,7 +33,12 @@ import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
 
-from .equilibrium_check import LENGTH_SCALE_FLOOR, SOLUTION_TOLERANCE, _tangents
+from .equilibrium_check import (
+    CERTIFIED_STATUSES,
+    LENGTH_SCALE_FLOOR,
+    SOLUTION_TOLERANCE,
+    _tangents,
+)
 
 
 class TorqueAnswer(enum.Enum):
@@ -179,7 +184,7 @@ class TorqueChecker:
         if status == clarabel.SolverStatus.PrimalInfeasible:
             return TorqueCheck(TorqueAnswer.NO_EQUILIBRIUM, math.inf, None, math.nan, math.nan,
                                str(status))
-        if status != clarabel.SolverStatus.Solved:
+        if status not in CERTIFIED_STATUSES:  # else the solution is checked below
             return TorqueCheck(TorqueAnswer.SOLVER_FAILED, math.inf, None, math.nan, math.nan,
                                str(status))
         x = np.asarray(solution.x)

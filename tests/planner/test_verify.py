@@ -468,6 +468,37 @@ def test_our_socp_agrees_with_the_equilibrium_package_on_a_steep_stance():
     assert np.array_equal(got, expected)
 
 
+def test_an_almost_solved_answer_is_judged_by_its_forces(monkeypatch):
+    """A solution the solver labels ``AlmostSolved`` certifies equilibrium when its forces
+    satisfy every constraint (the residual check, as for ``Solved``), and is a solver failure
+    when they do not: the label alone decides nothing."""
+    import clarabel
+
+    from planner.verify.equilibrium_check import ContactPoints, Equilibrium, EquilibriumProblem
+
+    corners = np.array([[0.1, 0.1, 0], [-0.1, 0.1, 0], [-0.1, -0.1, 0], [0.1, -0.1, 0]], float)
+    problem = EquilibriumProblem.build(ContactPoints(corners, np.tile(UP, (4, 1)),
+                                                     np.full(4, 0.5), np.arange(4),
+                                                     dict.fromkeys(range(4))), 100.0)
+    assert problem.solve(np.zeros(2))[0] is Equilibrium.FEASIBLE  # Solved, as it comes
+    real = clarabel.DefaultSolver
+
+    class Relabelled:  # the real solution, labelled AlmostSolved, its forces scaled
+        def __init__(self, solution, scale):
+            self.status, self.x = clarabel.SolverStatus.AlmostSolved, np.asarray(solution.x)
+            self.x = self.x * scale
+
+    for scale, answer in ((1.0, Equilibrium.FEASIBLE), (1.5, Equilibrium.SOLVER_FAILED)):
+        def solver(*args, scale=scale):
+            inner = real(*args)
+            return type("S", (), {"solve": lambda self: Relabelled(inner.solve(), scale)})()
+        monkeypatch.setattr(clarabel, "DefaultSolver", solver)
+        got, status = problem.solve(np.zeros(2))
+        assert got is answer and "AlmostSolved" in status
+    monkeypatch.setattr(clarabel, "DefaultSolver", real)
+    assert problem.solve(np.array([0.5, 0.0]))[0] is Equilibrium.INFEASIBLE  # outside
+
+
 def test_a_sole_limit_bounds_the_sum_of_its_corner_forces():
     from planner.verify.equilibrium_check import ContactPoints, Equilibrium, EquilibriumProblem
 
