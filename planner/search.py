@@ -606,8 +606,10 @@ class StancePlanner(TransitionSampling):
         rest = {k: v for k, v in node.contacts.items() if k != limb}
         check = self.validity(rest)
         with check.swinging(limb, [node.contacts[limb]]):
+            # Not drawn: no lift-off posture marks the limb stuck (_expand), so the random
+            # samples always run here.
             return node.x if check(node.x) else self._sample(
-                self.kinematics(node.contacts), node.x, check, rest)
+                self.kinematics(node.contacts), node.x, check, rest, draw=False)
 
     def _expand(self, node: _Node, deadline: float) -> Iterator[_Node]:
         """Children of ``node``, one at a time (the search pulls them lazily)."""

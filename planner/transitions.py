@@ -169,12 +169,14 @@ class TransitionSampling:
         return out
 
     def _sample(self, kin: StanceKinematics, x_from: np.ndarray, check: StanceValidity,
-                cm_contacts: Contacts, keep_cm: bool = False) -> np.ndarray | None:
+                cm_contacts: Contacts, keep_cm: bool = False, draw: bool = True
+                ) -> np.ndarray | None:
         """A configuration on ``kin``'s manifold, valid for ``check``, near ``x_from``.
 
         Guided first (CM targets inside the region of ``cm_contacts``), then random: always
         when there were no guided targets, else as often as such random samples have found
-        transitions (:meth:`_random_samples_worth_trying`).
+        transitions (:meth:`_random_samples_worth_trying`; always with ``draw`` off: a
+        lift-off's caller takes no posture found for a limb that cannot let go).
         """
         t0 = time.perf_counter()
         profile = check.profile
@@ -219,7 +221,8 @@ class TransitionSampling:
                     if res.success and check(res.x):
                         self.stats.patient_successes += 1
                         return res.x
-            gated = self.settings.guided and bool(targets) and self.settings.random_samples > 0
+            gated = (draw and self.settings.guided and bool(targets)
+                     and self.settings.random_samples > 0)
             if gated and not self._random_samples_worth_trying(unreachable):
                 return None
             found = None

@@ -190,8 +190,12 @@ class TorqueChecker:
         x = np.asarray(solution.x)
         s = b - A @ x
         balance = float(np.max(np.abs(s[:n_zero])))
+        # The force rows (frictionless contacts push, holds' limits), not the torque rows
+        # (the last 2 per joint: the ratio below is computed from the forces, not from t).
+        pushes = s[n_zero:n_zero + n_lin - 2 * len(self.rows)]
         cone = s[n_zero + n_lin:].reshape(-1, 3)
-        if balance > SOLUTION_TOLERANCE or (len(cone) and float(np.max(
+        if balance > SOLUTION_TOLERANCE or (len(pushes) and float(-np.min(pushes))
+                                             > SOLUTION_TOLERANCE) or (len(cone) and float(np.max(
                 np.linalg.norm(cone[:, 1:], axis=1) - cone[:, 0])) > SOLUTION_TOLERANCE):
             return TorqueCheck(TorqueAnswer.SOLVER_FAILED, math.inf, None, math.nan, math.nan,
                                f"{status} with residual above tolerance")

@@ -839,7 +839,8 @@ def test_random_samples_run_as_often_as_they_have_found_transitions():
     """After guided targets that all failed, a transition sample's random samples run when
     the search's Laplace draw says so, counted apart for targets out of reach and targets
     reached but invalid; skipped, none is drawn and the skip is counted. Without guided
-    targets (``guided`` off) they always run."""
+    targets (``guided`` off), and for a lift-off (``draw`` off: no posture found marks the
+    limb stuck), they always run."""
     sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
     foot = robot.limb_positions(robot.to_q(x0))[limb]
     far = max(range(len(sc.terrain.holds)),
@@ -871,6 +872,13 @@ def test_random_samples_run_as_often_as_they_have_found_transitions():
     assert sample(0.99, guided=False) is None  # no guided targets: not drawn, always run
     assert stats.random_samples == before + planner.settings.random_samples
     assert stats.random_phases_skipped == 3  # (the draw above, not this sample)
+    planner.settings.guided = True
+    planner.rng = _FixedDraw(rng, 0.99)
+    before = stats.random_samples
+    with check.swinging(limb, [sc.start_stance[limb], far]):  # a lift-off's: never drawn
+        assert planner._sample(kin, x0, check, rest, keep_cm=True, draw=False) is None
+    assert stats.random_samples == before + planner.settings.random_samples
+    assert stats.random_phases_skipped == 3
 
 
 def test_a_shorter_stall_window_gives_up_sooner_on_a_hold_out_of_reach_only():

@@ -154,3 +154,50 @@ def test_limits_above_the_urdfs_motors_are_a_model_violation(start):
     report = verify_plan(Plan.from_dict(data))
     assert not report.ok and report.count("model") == 1
     assert joint in report.tallies["model"].worst_message
+
+
+def test_an_almost_solved_torque_answer_must_respect_the_holds_limits(start, monkeypatch):
+    """A solution labelled ``AlmostSolved`` is judged by its forces (the residual check), all
+    of them: one that balances the robot but pushes a hold harder than its limit is a solver
+    failure, not a torque ratio (the real solver finds no equilibrium under that limit)."""
+    import clarabel
+    import scipy.sparse as sp
+
+    sc, q = start
+    robot = sc.robot()
+    plan = standing_plan(sc, q)
+    vm = build_model(plan)
+    limits = joint_torque_limits(robot).as_dict()
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    points = []
+    for limb, h in sorted(sc.start_stance.items()):
+        hold = sc.terrain.hold(h)
+        centre = data.oMf[robot.limb_frame(limb)].translation
+        points.append(TorquePoint(vm.frames[limb],
+                                  centre - robot.contact_geometry[limb].radius * hold.nu,
+                                  hold.nu, hold.friction, h))
+    assert all(p.friction > 0 for p in points)  # no frictionless rows: the limit row is first
+    limited = {points[0].hold: 1.0}  # newtons: far below its share of the weight
+    checker = TorqueChecker(vm.model, limits, limited, np.array(plan.gravity))
+    assert checker.check(q, points).answer is TorqueAnswer.NO_EQUILIBRIUM
+    real = clarabel.DefaultSolver
+    n_zero = 6  # the base's wrench rows
+
+    def without_the_limit(P, c, A, b, cones, settings):  # solves with the limit row dropped
+        A = sp.csc_matrix(A)
+        keep = np.delete(np.arange(A.shape[0]), n_zero)
+        lin = A.shape[0] - n_zero - 3 * (len(cones) - 2)
+        cones = [clarabel.ZeroConeT(n_zero), clarabel.NonnegativeConeT(lin - 1),
+                 *cones[2:]]
+        inner = real(P, c, A[keep], np.asarray(b)[keep], cones, settings)
+
+        class Relabelled:
+            def solve(self):
+                solution = inner.solve()
+                assert solution.status == clarabel.SolverStatus.Solved
+                return type("Solution", (), {"status": clarabel.SolverStatus.AlmostSolved,
+                                             "x": np.asarray(solution.x)})()
+        return Relabelled()
+    monkeypatch.setattr(clarabel, "DefaultSolver", without_the_limit)
+    assert checker.check(q, points).answer is TorqueAnswer.SOLVER_FAILED

@@ -73,7 +73,7 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
         assert verdict == expected, i
         if i % 10 == 8:
             _assert_broad_phases_follow_the_kept_boxes(culled)
-        if i % 10 == 9:  # every box back, and placed at q without the broad phase
+        if i % 10 == 9:  # every pair, placed at q without the broad phase
             assert bool(culled.colliding_pairs(q, features)) == expected
         rejected += verdict
         set_aside += int(not culled._box_kept.all())
@@ -95,6 +95,20 @@ def _assert_broad_phases_follow_the_kept_boxes(checker: CollisionChecker) -> Non
     assert len(held) == ngeoms - len(terrain) and all(held)
     assert checker.broadphase.check() and checker.terrain_broadphase.check()
     assert all(checker.geometry_data.activeCollisionPairs)
+    # Each kept piece inflated by the largest break distance plus margin (either state) of
+    # any of its pairs, whole, not halved: a robot geometry's own inflation may be 0.
+    requests, gm = checker.geometry_data.collisionRequests, checker.geometry_model
+    want = {t: 0.0 for t in kept}
+    for k in range(checker.self_pairs, len(gm.collisionPairs)):
+        pair = gm.collisionPairs[k]
+        t = pair.second if pair.second in terrain else pair.first
+        if t in want:
+            want[t] = max(want[t], requests[k].break_distance + max(
+                checker._collision_margin[k], checker._feature_margin[k], 0.0))
+    inflation = checker.terrain_broadphase.getCollisionObjectInflation()
+    assert not want or max(want.values()) > 0.0
+    for t, w in want.items():
+        assert inflation[t] >= w - 1e-15, t
 
 
 def test_bounding_radius_is_the_farthest_point_of_each_primitive_and_mesh():
