@@ -81,6 +81,22 @@ def test_a_plan_made_without_torque_limits_is_not_checked_for_them(start):
     assert any(line.startswith("torque: not checked") for line in report.lines())
 
 
+def _start_points(sc, vm, q) -> list[TorquePoint]:
+    """The torque check's contact points of the start stance at q (each foot's contact
+    point on its hold), in the verifier's model ``vm``."""
+    robot = sc.robot()
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    points = []
+    for limb, h in sorted(sc.start_stance.items()):
+        hold = sc.terrain.hold(h)
+        centre = data.oMf[robot.limb_frame(limb)].translation
+        points.append(TorquePoint(vm.frames[limb],
+                                  centre - robot.contact_geometry[limb].radius * hold.nu,
+                                  hold.nu, hold.friction, h))
+    return points
+
+
 def test_verify_and_the_planner_find_the_same_ratio_with_their_own_formulations(start):
     """Two formulations of the same SOCP (robots.torques: computeGeneralizedGravity,
     LOCAL_WORLD_ALIGNED Jacobians, an updated solver; verify: RNEA, LOCAL Jacobians rotated,
@@ -102,16 +118,7 @@ def test_verify_and_the_planner_find_the_same_ratio_with_their_own_formulations(
             continue
         x = robot.to_q(res.x)
         a = ours.solve(x)
-        points = []
-        data = robot.model.createData()
-        pin.framesForwardKinematics(robot.model, data, x)
-        for limb, h in sorted(sc.start_stance.items()):
-            hold = sc.terrain.hold(h)
-            centre = data.oMf[robot.limb_frame(limb)].translation
-            points.append(TorquePoint(vm.frames[limb],
-                                      centre - robot.contact_geometry[limb].radius * hold.nu,
-                                      hold.nu, hold.friction, h))
-        b = checker.check(x, points)
+        b = checker.check(x, _start_points(sc, vm, x))
         if not a.feasible and a.worst_joint is None:
             assert b.answer is TorqueAnswer.NO_EQUILIBRIUM
             continue
@@ -168,15 +175,7 @@ def test_an_almost_solved_torque_answer_must_respect_the_holds_limits(start, mon
     plan = standing_plan(sc, q)
     vm = build_model(plan)
     limits = joint_torque_limits(robot).as_dict()
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    points = []
-    for limb, h in sorted(sc.start_stance.items()):
-        hold = sc.terrain.hold(h)
-        centre = data.oMf[robot.limb_frame(limb)].translation
-        points.append(TorquePoint(vm.frames[limb],
-                                  centre - robot.contact_geometry[limb].radius * hold.nu,
-                                  hold.nu, hold.friction, h))
+    points = _start_points(sc, vm, q)
     assert all(p.friction > 0 for p in points)  # no frictionless rows: the limit row is first
     limited = {points[0].hold: 1.0}  # newtons: far below its share of the weight
     checker = TorqueChecker(vm.model, limits, limited, np.array(plan.gravity))
