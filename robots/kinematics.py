@@ -257,11 +257,34 @@ class StanceKinematics:
         return self._jacobian_from_data(self.robot.model, data, x)
 
     def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F(x) and dF/dx from one kinematics pass."""
+        """F(x) and dF/dx from one kinematics pass, in one walk over the contacts (each
+        frame's placement and a surface's rotation error read once for both: the Newton
+        steps of :func:`project_to_manifold` ask for the pair ~10⁵ times a search)."""
         x = np.asarray(x, dtype=float)
         data = self._evaluate(x)
-        return self._residual_from_data(data), self._jacobian_from_data(self.robot.model,
-                                                                        data, x)
+        model = self.robot.model
+        e = np.empty(self.codimension)
+        J = np.empty((self.codimension, model.nv))
+        oMf = data.oMf
+        for f, r0, target, R_t, off in self._terms:
+            M = oMf[f]
+            Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            if R_t is None:
+                if off is None:
+                    e[r0:r0 + 3] = M.translation - target
+                    J[r0:r0 + 3] = Jf[:3]
+                else:
+                    d = M.rotation @ off
+                    e[r0:r0 + 3] = M.translation + d - target
+                    J[r0:r0 + 3] = Jf[:3] - pin.skew(d) @ Jf[3:]
+            else:
+                R = M.rotation
+                E = R_t.T @ R
+                e[r0:r0 + 3] = M.translation - target
+                e[r0 + 3:r0 + 6] = pin.log3(E)
+                J[r0:r0 + 3] = Jf[:3]
+                J[r0 + 3:r0 + 6] = (pin.Jlog3(E) @ R.T) @ Jf[3:]
+        return e, self._to_planner(J, x)
 
     def com_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """CM (m) and d(CM)/dx (3 × n) from the pass at x (:meth:`_evaluate`)."""
@@ -360,21 +383,24 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
     x = clamp_joints(robot, x0)
     err = math.inf
     n = len(x)
-    secondary = com_target is not None or (posture is not None and posture_gain > 0)
+    m = kin.codimension
+    use_posture = posture is not None and posture_gain > 0
+    secondary = com_target is not None or use_posture
+    if com_target is not None:
+        tx, ty = float(com_target[0]), float(com_target[1])
     com_errors: list[float] = []
     errors: list[float] = []
     lower, upper = robot.lower, robot.upper
-    damping = DAMPING * np.eye(kin.codimension)
-    damping2 = DAMPING * np.eye(2)
+    rhs = np.empty((m, n + 1)) if secondary else None  # [e, J_free], one solve for both
     for it in range(max_iterations + 1):
         e, J = kin.residual_and_jacobian(x)
-        err = float(np.max(np.abs(e))) if e.size else 0.0
+        err = float(np.abs(e).max()) if m else 0.0
         errors.append(err)
         com_done = True
         if com_target is not None:
             com, Jcom = kin.com_and_jacobian(x)
-            ec = com[:2] - com_target
-            com_errors.append(float(np.linalg.norm(ec)))
+            ecx, ecy = float(com[0]) - tx, float(com[1]) - ty
+            com_errors.append(math.hypot(ecx, ecy))
             com_done = com_errors[-1] < COM_TOLERANCE
         if err <= tolerance and com_done:
             return ProjectionResult(True, x, it, err)
@@ -383,33 +409,60 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
             break
         # Joints at a limit that the step would push further out are frozen (their columns
         # dropped) and the step recomputed: clipping them instead stalls the contacts' error.
-        free = np.ones(n, dtype=bool)
+        j = x[6:]
+        at_lower, at_upper = j <= lower, j >= upper
+        limited = bool(at_lower.any() or at_upper.any())
+        free: np.ndarray | None = None  # None: every coordinate free
         Jf = J
         for _ in range(3):
-            A = Jf @ Jf.T + damping
+            A = Jf @ Jf.T
+            A.flat[::m + 1] += DAMPING
             if secondary:
-                # One solve for the step and the null-space projector of the contact task
-                # (within the free coordinates).
-                solved = _spd_solve(A, np.column_stack([e, Jf]))
-                step = -Jf.T @ solved[:, 0]
-                N = np.diag(free.astype(float)) - Jf.T @ solved[:, 1:]
+                # One solve for the step and for S = A⁻¹ J_f, which applies the null-space
+                # projector of the contact task (within the free coordinates) without forming
+                # it: N v = F v − J_fᵀ (S v), F the free coordinates' selector.
+                assert rhs is not None
+                rhs[:, 0] = e
+                rhs[:, 1:] = Jf
+                solved = _spd_solve(A, rhs)
+                S = solved[:, 1:]
+                step = -(solved[:, 0] @ Jf)
+                v = posture_gain * (posture - x) if use_posture else None
                 if com_target is not None:
-                    Jc = Jcom[:2] @ N
-                    step += N @ (-Jc.T @ _spd_solve(Jc @ Jc.T + damping2, com_weight * ec))
-                if posture is not None and posture_gain > 0:
-                    step += posture_gain * (N @ (posture - x))
+                    # The CM task in the null space: J_c = J_com N, the damped 2 × 2 normal
+                    # equations solved in closed form.
+                    Jc2 = Jcom[:2]
+                    Jc = (Jc2 if free is None else Jc2 * free) - (Jc2 @ Jf.T) @ S
+                    G = Jc @ Jc.T
+                    a, b = float(G[0, 0]) + DAMPING, float(G[0, 1])
+                    d = float(G[1, 1]) + DAMPING
+                    det = a * d - b * b
+                    r0, r1 = com_weight * ecx, com_weight * ecy
+                    z0, z1 = (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
+                    u = -(z0 * Jc[0] + z1 * Jc[1])
+                    v = u if v is None else v + u
+                assert v is not None
+                step += (v if free is None else v * free) - (S @ v) @ Jf
             else:
-                step = -Jf.T @ _spd_solve(A, e)
-            j, dj = x[6:], step[6:]
-            blocked = free[6:] & (((j <= lower) & (dj < 0)) | ((j >= upper) & (dj > 0)))
+                step = -(_spd_solve(A, e) @ Jf)
+            if not limited:
+                break
+            dj = step[6:]
+            blocked = (at_lower & (dj < 0)) | (at_upper & (dj > 0))
+            if free is not None:
+                blocked &= free[6:] > 0.0
             if not blocked.any():
                 break
-            free[6:] &= ~blocked
+            if free is None:
+                free = np.ones(n)
+            free[6:][blocked] = 0.0
             Jf = J * free
-        biggest = float(np.max(np.abs(step)))
+        biggest = float(np.abs(step).max())
         if biggest > MAX_STEP:
             step *= MAX_STEP / biggest
-        x = clamp_joints(robot, x + step)
+        x = x + step
+        np.maximum(x[6:], lower, out=x[6:])
+        np.minimum(x[6:], upper, out=x[6:])
     if secondary:
         # The secondary tasks may keep the contacts from converging: polish closure alone.
         polished = project_to_manifold(kin, x, tolerance=tolerance, max_iterations=max_iterations,

@@ -166,3 +166,84 @@ def test_malformed_arguments_are_typed_errors():
     with pytest.raises(ValueError, match="max_iterations"):
         project_to_manifold(kin, x, max_iterations=-1)
     assert not project_to_manifold(kin, np.full(len(x), np.nan)).success
+
+
+
+def _reference_projection(kin, x0, com_target, posture, posture_gain, max_iterations,
+                          stall_window):
+    """project_to_manifold's damped Newton steps written out plainly: the null-space
+    projector N = F − J_fᵀ (J_f J_fᵀ + λ²I)⁻¹ J_f formed, every solve by numpy.linalg.solve,
+    the residual and Jacobian asked separately; without a CM target, the contacts alone
+    (the polish that follows a guided projection that stops short). A second formulation of
+    the same iteration. Returns (success, x, how many times joints were frozen)."""
+    from robots.kinematics import COM_TOLERANCE, DAMPING, MAX_STEP, _stalled, clamp_joints
+
+    robot = kin.robot
+    x = clamp_joints(robot, x0)
+    n, m = len(x), kin.codimension
+    guided = com_target is not None
+    errors, com_errors = [], []
+    frozen = 0
+    for it in range(max_iterations + 1):
+        e, J = kin.residual(x), kin.jacobian(x)
+        err = float(np.max(np.abs(e)))
+        errors.append(err)
+        if guided:
+            ec = kin.com(x)[:2] - com_target
+            com_errors.append(float(np.linalg.norm(ec)))
+        if err <= PROJECTION_TOLERANCE and (not guided or com_errors[-1] < COM_TOLERANCE):
+            return True, x, frozen
+        if it == max_iterations or _stalled(com_errors, stall_window) \
+                or _stalled(errors, stall_window):
+            break
+        free = np.ones(n, dtype=bool)
+        Jf = J
+        for _ in range(3):
+            A = Jf @ Jf.T + DAMPING * np.eye(m)
+            step = -Jf.T @ np.linalg.solve(A, e)
+            if guided:
+                N = np.diag(free.astype(float)) - Jf.T @ np.linalg.solve(A, Jf)
+                Jc = kin.com_jacobian(x)[:2] @ N
+                step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
+                                                     0.3 * ec))
+                step += posture_gain * (N @ (posture - x))
+            j, dj = x[6:], step[6:]
+            blocked = free[6:] & (((j <= robot.lower) & (dj < 0))
+                                  | ((j >= robot.upper) & (dj > 0)))
+            if not blocked.any():
+                break
+            frozen += 1
+            free[6:] &= ~blocked
+            Jf = J * free
+        step *= min(1.0, MAX_STEP / float(np.max(np.abs(step))))
+        x = clamp_joints(robot, x + step)
+    if guided:
+        ok, x, more = _reference_projection(kin, x, None, None, 0.0, max_iterations,
+                                            stall_window)
+        return ok, x, frozen + more
+    return False, x, frozen
+
+
+@pytest.mark.parametrize("name,n", [("climber", 3), ("talos", 2), ("hyq", 4)])
+def test_guided_projection_takes_the_steps_of_the_plain_formulation(name, n):
+    """The projection's steps (the null-space projector applied without forming it, the
+    2 × 2 CM solve in closed form, the residual and Jacobian from one walk over the contacts)
+    are those of the plain formulation (:func:`_reference_projection`), joint limits frozen
+    alike: starts far from the manifold drive joints onto their limits."""
+    robot, terrain, q, contacts = stance_on_flat_ground(name, n)
+    kin = StanceKinematics(robot, terrain, contacts)
+    x_ref = robot.to_x(q)
+    rng = np.random.default_rng(5)
+    frozen = successes = 0
+    for _ in range(12):
+        x0 = x_ref.copy()
+        x0[6:] += rng.normal(0.0, 0.8, robot.n_joints)
+        target = kin.com(x_ref)[:2] + rng.normal(0.0, 0.05, 2)
+        res = project_to_manifold(kin, x0, com_target=target, posture=x_ref, posture_gain=0.05,
+                                  max_iterations=25, stall_window=6)
+        ok, x, froze = _reference_projection(kin, x0, target, x_ref, 0.05, 25, 6)
+        assert res.success == ok
+        np.testing.assert_allclose(res.x, x, atol=1e-8)
+        successes += ok
+        frozen += froze
+    assert frozen > 0 and successes > 0  # the joint-limit branch ran, and both outcomes
