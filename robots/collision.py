@@ -305,6 +305,25 @@ def within_polygon(local: np.ndarray, polygon: ConvexPolygon, radius: float) -> 
     return plane <= room
 
 
+def all_within_polygon(local: np.ndarray, polygon: ConvexPolygon, radius: float) -> bool:
+    """``np.all(within_polygon(local, polygon, radius))``, with the cheap answers first: a
+    point higher over the plane than ``radius`` fails the set; so does one farther than
+    ``radius`` outside an edge's line (that distance is a lower bound of its distance to the
+    polygon); points inside the polygon in the plane need no edge distances. The cells of the
+    exact feature rule ask this of their 8 corners thousands of times a search (a sole's
+    cells on TALOS: 230 µs per cell with the whole test on every corner)."""
+    room = radius * radius - (local[:, 2] - polygon.z0) ** 2
+    if room.min() < 0.0:
+        return False
+    side = np.max(local[:, :2] @ polygon.normals.T - polygon.offsets, axis=1)
+    out = side > 0.0
+    if not out.any():
+        return True
+    if np.any(side[out] ** 2 > room[out]):
+        return False
+    return bool(np.all(within_polygon(local[out], polygon, radius)))
+
+
 @dataclass(frozen=True)
 class FeatureViolation:
     """A point of a limb's geometry inside the terrain where the rule forbids it."""
@@ -708,18 +727,24 @@ class CollisionChecker:
             near = within_polygon((points - M.translation) @ M.rotation, corners, radius)
             if near.any():
                 idx = np.flatnonzero(near)
-                key = (limb, id(hold))
-                target = self._targets.get(key)
-                if target is None:
-                    target = (geometry.target_position(hold), geometry.target_rotation(hold),
-                              hold)  # the hold is kept so that its id stays unique
-                    self._targets[key] = target
-                p_t, R_t, _ = target
+                p_t, R_t = self._sole_target(limb, hold)
                 near[idx] = within_polygon((points[idx] - p_t) @ R_t, corners, radius)
             return near
         contact = self._contact_point(limb, hold, M)
         near = np.sum((points - contact) ** 2, axis=1) <= R2
         return near & (np.sum((points - hold.r) ** 2, axis=1) <= R2)
+
+    def _sole_target(self, limb: str, hold: Hold) -> tuple[np.ndarray, np.ndarray]:
+        """Where ``hold`` places a surface limb's end frame (rule 1): position and rotation,
+        computed once per limb and hold."""
+        key = (limb, id(hold))
+        target = self._targets.get(key)
+        if target is None:
+            geometry = self.robot.contact_geometry[limb]
+            target = (geometry.target_position(hold), geometry.target_rotation(hold),
+                      hold)  # the hold is kept so that its id stays unique
+            self._targets[key] = target
+        return target[0], target[1]
 
     def _sphere_verdict(self, limb: str, g: int, M: pin.SE3, b: int,
                         holds: Sequence[Hold]) -> tuple[bool, float, bool] | None:
@@ -816,12 +841,26 @@ class CollisionChecker:
         contact point where q puts it and the hold, both within the radius,
         :meth:`_near_feature`) in scalar arithmetic in the box's frame: the corner farthest
         from a point is, per axis, the farther of the cell's two faces. A surface feature by
-        its 8 world corners (:meth:`_cell_near_feature`)."""
+        the cell's 8 corners (:func:`all_within_polygon`), both in the sole's frame where q
+        puts it and in the frame one of the holds places it in: the distance to a convex
+        polygon is convex, so its largest value over the cell is at a corner."""
         R, c = self._box_rotation[b], self._box_centre[b]
-        if self.robot.contact_geometry[limb].is_surface:
-            return lambda a, z: self._cell_near_feature(
-                limb, holds, c + (a + _CELL_CORNERS * (z - a)) @ R.T, radius)
         M = self._feature_placement(limb)
+        if self.robot.contact_geometry[limb].is_surface:
+            # Box-frame points to each frame the sole is judged in (where q puts it, where
+            # each hold places it): local = box_point @ rotation + offset.
+            polygon = self._contact_polygons[limb]
+            frames = [((c - M.translation) @ M.rotation, R.T @ M.rotation)]
+            frames += [((c - p_t) @ R_t, R.T @ R_t)
+                       for p_t, R_t in (self._sole_target(limb, hold) for hold in holds)]
+            placed, targets = frames[0], frames[1:]
+
+            def near_sole(a: np.ndarray, z: np.ndarray) -> bool:
+                corners = a + _CELL_CORNERS * (z - a)
+                return all_within_polygon(corners @ placed[1] + placed[0], polygon, radius) \
+                    and any(all_within_polygon(corners @ rot + offset, polygon, radius)
+                            for offset, rot in targets)
+            return near_sole
         features = [(((self._contact_point(limb, hold, M) - c) @ R).tolist(),
                      ((hold.r - c) @ R).tolist()) for hold in holds]
         r2 = radius * radius
@@ -831,14 +870,6 @@ class CollisionChecker:
             return any(_farthest_squared(p, al, zl) <= r2 and _farthest_squared(h, al, zl) <= r2
                        for p, h in features)
         return near
-
-    def _cell_near_feature(self, limb: str, holds: Sequence[Hold], corners: np.ndarray,
-                           radius: float) -> bool:
-        """Whether a cell (its 8 world corners) lies wholly within ``radius`` (m) of the
-        limb's feature on one of ``holds``: every corner is (the distance to a point or to a
-        convex polygon is convex, so its largest value over the cell is at a corner)."""
-        return any(bool(np.all(self._near_feature(limb, hold, corners, radius)))
-                   for hold in holds)
 
     def _exact_feature_violation(self, limb: str, g: int, b: int, M: pin.SE3,
                                  holds: Sequence[Hold]) -> FeatureViolation | None:
@@ -882,6 +913,7 @@ class CollisionChecker:
                     return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
         radius = FEATURE_RADIUS - 0.5 * math.sqrt(3.0) * FEATURE_LOCATION_RESOLUTION
         near = self._cell_test(limb, holds, b, radius)
+        near_first = not self.robot.contact_geometry[limb].is_surface
         stack = [(lo, hi)]
         cells = 0
         while stack:
@@ -889,9 +921,13 @@ class CollisionChecker:
             cells += 1
             if cells > FEATURE_CELL_LIMIT:
                 return FeatureViolation(name, self._box_names[b], SURFACE_TOLERANCE, False)
-            # Near first: it is the cheaper test (scalar for a point feature), and a cell
-            # wholly near a feature passes whether g touches it or not.
-            if near(a, z) or not self._cell_touches(shape, tf, b, a, z):
+            # A cell wholly near a feature passes whether g touches it or not, and one g does
+            # not touch passes: the cheaper test first (the scalar one for a point feature;
+            # coal's for a sole, whose corner test costs 2-5 times coal's on TALOS's feet).
+            if near_first:
+                if near(a, z) or not self._cell_touches(shape, tf, b, a, z):
+                    continue
+            elif not self._cell_touches(shape, tf, b, a, z) or near(a, z):
                 continue
             size = z - a
             axis = int(np.argmax(size))

@@ -14,7 +14,13 @@ import pytest
 from planner.verify.exact_penetration import ExactTerrain, bound_corners
 from planner.verify.penetration import TerrainBoxes
 from robots import CollisionChecker, find_start_configuration, load_scenario
-from robots.collision import distance_to_polygon, stance_features
+from robots.collision import (
+    ConvexPolygon,
+    all_within_polygon,
+    distance_to_polygon,
+    stance_features,
+    within_polygon,
+)
 from robots.physical_rules import FEATURE_RADIUS, PENETRATION_TOLERANCE, SURFACE_TOLERANCE
 from robots.terrain import Box, Terrain
 
@@ -156,6 +162,31 @@ def test_the_cell_test_agrees_with_the_cells_corners(scenario):
                 assert test(a, z) is want
                 agreed[want] += 1
     assert agreed[True] > 10 and agreed[False] > 10  # both verdicts were exercised
+
+
+def test_all_within_polygon_is_every_point_within_it():
+    """The cell test's set answer (cheap exits first: a point too high, one beyond an edge's
+    line by more than the radius, all points inside) is ``within_polygon`` on every point, on
+    random convex polygons (rectangles and hexagons) and point sets around them, in and out
+    of the plane, with both answers exercised."""
+    rng = np.random.default_rng(7)
+    answers = {True: 0, False: 0}
+    for _ in range(400):
+        k = int(rng.choice([4, 6]))
+        angles = np.sort(rng.uniform(0.0, 2.0 * np.pi, k)) if k == 6 else \
+            np.array([0.25, 0.75, 1.25, 1.75]) * np.pi
+        scale = rng.uniform(0.02, 0.15, 2)
+        corners = np.column_stack([scale[0] * np.cos(angles), scale[1] * np.sin(angles),
+                                   np.full(k, rng.normal(0.0, 0.01))])
+        polygon = ConvexPolygon.of(corners)
+        radius = float(rng.uniform(0.005, 0.03))
+        n = int(rng.integers(1, 9))
+        points = rng.normal(0.0, 1.0, (n, 3)) * np.r_[0.7 * scale, 0.4 * radius]
+        points[:, 2] += polygon.z0
+        want = bool(np.all(within_polygon(points, polygon, radius)))
+        assert all_within_polygon(points, polygon, radius) is want
+        answers[want] += 1
+    assert min(answers.values()) > 50, answers
 
 
 @pytest.mark.parametrize("scenario", ["climber-wall-90", "talos-stairs"])
