@@ -190,6 +190,12 @@ class TransitionSampling:
                                                 self.settings.transition_samples)
                 except SolverError:  # the guide only advises: sample at random instead
                     self.stats.guide_failures += 1
+            if keep_cm and len(targets) > 1 and np.array_equal(targets[1], near):
+                # The region holds the CM already, so the guide's first target is the CM
+                # itself: the same projection from the same start, the same configuration
+                # and verdict (all 278 such pairs on climber-traverse and talos-stairs seed 3,
+                # docs/NOTES.md, session 26).
+                del targets[1]
             unreachable = False
             for target in targets:
                 self.stats.guided_samples += 1

@@ -835,6 +835,42 @@ def test_a_hold_out_of_reach_skips_the_other_cm_targets_and_tries_random_starts(
             planner.stats.random_after_unreachable_found) == (1, 0)
 
 
+def test_a_cm_the_region_holds_is_projected_once(monkeypatch):
+    """A transition sample that keeps the CM (T2) projects towards the CM first; when the
+    guide's region holds the CM, the guide's own first target is that same point, and it is
+    not projected again (the same start and target give the same configuration): with every
+    configuration refused, each CM target is tried once, then the patient retry."""
+    import planner.transitions as transitions
+
+    sc, planner, robot, x0, limb, rest = _one_limb_free("anymal-stairs", 1, "rf")
+    check = planner.validity(rest)
+    near = planner.kinematics(sc.start_stance).com(x0)[:2]
+    assert planner.guide_cache(rest).contains(near)  # the three feet's region holds the CM
+    foot = robot.limb_positions(robot.to_q(x0))[limb]
+    hold = min((h for h in range(len(sc.terrain.holds)) if h != sc.start_stance[limb]),
+               key=lambda h: float(np.linalg.norm(sc.terrain.hold(h).r - foot)))
+    targets = []
+    real = transitions.project_to_manifold
+
+    def recording(kin, x, **kwargs):
+        if kwargs.get("com_target") is not None:
+            targets.append(np.array(kwargs["com_target"], dtype=float))
+        return real(kin, x, **kwargs)
+
+    monkeypatch.setattr(transitions, "project_to_manifold", recording)
+    monkeypatch.setattr(check, "valid_q", lambda q: False)  # every sample refused
+    planner.rng = _FixedDraw(planner.rng, 0.99)  # no random samples
+    with check.swinging(limb, [sc.start_stance[limb], hold]):
+        assert planner._sample(planner.kinematics({**rest, limb: hold}), x0, check, rest,
+                               keep_cm=True) is None
+    assert planner.stats.guided_unreachable == 0  # every target reached the contacts
+    guided, patient = targets[:-1], targets[-1]
+    assert len(guided) == planner.settings.transition_samples  # the CM, then 5 of the guide's
+    np.testing.assert_array_equal(guided[0], near)
+    assert not any(np.array_equal(t, near) for t in guided[1:])
+    np.testing.assert_array_equal(patient, near)
+
+
 def test_random_samples_run_as_often_as_they_have_found_transitions():
     """After guided targets that all failed, a transition sample's random samples run when
     the search's Laplace draw says so, counted apart for targets out of reach and targets
