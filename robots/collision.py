@@ -307,13 +307,18 @@ def within_polygon(local: np.ndarray, polygon: ConvexPolygon, radius: float) -> 
 
 def all_within_polygon(local: np.ndarray, polygon: ConvexPolygon, radius: float) -> bool:
     """``np.all(within_polygon(local, polygon, radius))``, with the cheap answers first: a
-    point higher over the plane than ``radius`` fails the set; so does one farther than
-    ``radius`` outside an edge's line (that distance is a lower bound of its distance to the
-    polygon); points inside the polygon in the plane need no edge distances. The cells of the
-    exact feature rule ask this of their 8 corners thousands of times a search (a sole's
-    cells on TALOS: 230 µs per cell with the whole test on every corner)."""
+    point higher (or lower) over the plane than ``radius`` fails the set, and so does one
+    farther outside an edge's line than the room its height leaves, √(radius² − height²)
+    (that distance is a lower bound of its distance to the polygon); points inside the
+    polygon in the plane need no edge distances. The answer is ``within_polygon``'s, a NaN
+    height included (it fails), but at an exact tie the edge-line test may round the other
+    way, towards the stricter answer. The cells of the exact feature rule ask this of their
+    8 corners thousands of times a search (a sole's cells on TALOS: 230 µs per cell with the
+    whole test on every corner)."""
+    if not len(local):
+        return True
     room = radius * radius - (local[:, 2] - polygon.z0) ** 2
-    if room.min() < 0.0:
+    if not room.min() >= 0.0:  # a NaN height fails too
         return False
     side = np.max(local[:, :2] @ polygon.normals.T - polygon.offsets, axis=1)
     out = side > 0.0

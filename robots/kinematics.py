@@ -387,11 +387,14 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
     use_posture = posture is not None and posture_gain > 0
     secondary = com_target is not None or use_posture
     if com_target is not None:
+        if np.shape(com_target) != (2,):
+            raise ValueError(f"com_target must be a horizontal position (2 values), got "
+                             f"shape {np.shape(com_target)}")
         tx, ty = float(com_target[0]), float(com_target[1])
     com_errors: list[float] = []
     errors: list[float] = []
     lower, upper = robot.lower, robot.upper
-    rhs = np.empty((m, n + 1)) if secondary else None  # [e, J_free], one solve for both
+    rhs = np.empty((m, n + 1))  # [e, J_free]: one solve for the step and the null space
     for it in range(max_iterations + 1):
         e, J = kin.residual_and_jacobian(x)
         err = float(np.abs(e).max()) if m else 0.0
@@ -421,13 +424,13 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
                 # One solve for the step and for S = A⁻¹ J_f, which applies the null-space
                 # projector of the contact task (within the free coordinates) without forming
                 # it: N v = F v − J_fᵀ (S v), F the free coordinates' selector.
-                assert rhs is not None
                 rhs[:, 0] = e
                 rhs[:, 1:] = Jf
                 solved = _spd_solve(A, rhs)
                 S = solved[:, 1:]
                 step = -(solved[:, 0] @ Jf)
-                v = posture_gain * (posture - x) if use_posture else None
+                # v: the secondary tasks' velocity, before the null space (posture, CM)
+                v = posture_gain * (posture - x) if use_posture else np.zeros(n)
                 if com_target is not None:
                     # The CM task in the null space: J_c = J_com N, the damped 2 × 2 normal
                     # equations solved in closed form.
@@ -439,9 +442,7 @@ def project_to_manifold(kin: StanceKinematics, x0: np.ndarray, *,
                     det = a * d - b * b
                     r0, r1 = com_weight * ecx, com_weight * ecy
                     z0, z1 = (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
-                    u = -(z0 * Jc[0] + z1 * Jc[1])
-                    v = u if v is None else v + u
-                assert v is not None
+                    v -= z0 * Jc[0] + z1 * Jc[1]
                 step += (v if free is None else v * free) - (S @ v) @ Jf
             else:
                 step = -(_spd_solve(A, e) @ Jf)

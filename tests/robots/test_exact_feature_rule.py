@@ -113,10 +113,10 @@ def test_a_part_deeper_than_the_penetration_tolerance_is_refused_even_at_a_featu
 @pytest.mark.parametrize("scenario", ["climber-wall", "talos-walk"])
 def test_the_cell_test_agrees_with_the_cells_corners(scenario):
     """The planner's test of a cell against a limb's feature (scalar in the box's frame for a
-    point feature, by the cell's world corners and the polygon tables for a sole) against the
-    definition computed here: every one of the cell's 8 corners within the radius of the
-    feature on one hold, on random cells around each foot, of every size from the rule's
-    resolution to a few feature radii."""
+    point feature, by the cell's corners in the sole's frames and the polygon tables for a
+    sole) against the definition computed here: every one of the cell's 8 corners within the
+    radius of the feature on one hold, on random cells around each foot, of every size from
+    the rule's resolution to a few feature radii."""
     sc = load_scenario(scenario)
     robot = sc.robot()
     q, _ = find_start_configuration(sc, seed=0)
@@ -186,7 +186,20 @@ def test_all_within_polygon_is_every_point_within_it():
         want = bool(np.all(within_polygon(points, polygon, radius)))
         assert all_within_polygon(points, polygon, radius) is want
         answers[want] += 1
+        nan = points.copy()
+        nan[0, 2] = np.nan  # a NaN height fails the set, as within_polygon says
+        assert all_within_polygon(nan, polygon, radius) is bool(
+            np.all(within_polygon(nan, polygon, radius))) is False
     assert min(answers.values()) > 50, answers
+    square = ConvexPolygon.of(np.array([[-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [0.1, 0.1, 0.0],
+                                        [-0.1, 0.1, 0.0]]))
+    assert all_within_polygon(np.empty((0, 3)), square, 0.02)  # no points: none outside
+    for point, inside in (([0.0, 0.0, 0.019], True), ([0.0, 0.0, 0.021], False),
+                          ([0.119, 0.0, 0.0], True), ([0.121, 0.0, 0.0], False),
+                          ([0.11, 0.11, 0.0], True), ([0.115, 0.115, 0.0], False)):
+        p = np.array([point])
+        assert all_within_polygon(p, square, 0.02) is inside
+        assert bool(within_polygon(p, square, 0.02)[0]) is inside
 
 
 @pytest.mark.parametrize("scenario", ["climber-wall-90", "talos-stairs"])

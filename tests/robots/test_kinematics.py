@@ -168,20 +168,21 @@ def test_malformed_arguments_are_typed_errors():
     assert not project_to_manifold(kin, np.full(len(x), np.nan)).success
 
 
-
-def _reference_projection(kin, x0, com_target, posture, posture_gain, max_iterations,
-                          stall_window):
+def _reference_projection(kin, x0, com_target, posture, posture_gain, com_weight,
+                          max_iterations, stall_window):
     """project_to_manifold's damped Newton steps written out plainly: the null-space
     projector N = F − J_fᵀ (J_f J_fᵀ + λ²I)⁻¹ J_f formed, every solve by numpy.linalg.solve,
-    the residual and Jacobian asked separately; without a CM target, the contacts alone
-    (the polish that follows a guided projection that stops short). A second formulation of
-    the same iteration. Returns (success, x, how many times joints were frozen)."""
+    the residual and Jacobian asked separately; a CM task and a posture task (either, both
+    or neither), and when there was one, the contacts polished alone after it. A second
+    formulation of the same iteration. Returns (success, x, iterations, how many times
+    joints were frozen)."""
     from robots.kinematics import COM_TOLERANCE, DAMPING, MAX_STEP, _stalled, clamp_joints
 
     robot = kin.robot
     x = clamp_joints(robot, x0)
     n, m = len(x), kin.codimension
     guided = com_target is not None
+    pulled = posture is not None and posture_gain > 0
     errors, com_errors = [], []
     frozen = 0
     for it in range(max_iterations + 1):
@@ -192,7 +193,7 @@ def _reference_projection(kin, x0, com_target, posture, posture_gain, max_iterat
             ec = kin.com(x)[:2] - com_target
             com_errors.append(float(np.linalg.norm(ec)))
         if err <= PROJECTION_TOLERANCE and (not guided or com_errors[-1] < COM_TOLERANCE):
-            return True, x, frozen
+            return True, x, it, frozen
         if it == max_iterations or _stalled(com_errors, stall_window) \
                 or _stalled(errors, stall_window):
             break
@@ -201,11 +202,12 @@ def _reference_projection(kin, x0, com_target, posture, posture_gain, max_iterat
         for _ in range(3):
             A = Jf @ Jf.T + DAMPING * np.eye(m)
             step = -Jf.T @ np.linalg.solve(A, e)
+            N = np.diag(free.astype(float)) - Jf.T @ np.linalg.solve(A, Jf)
             if guided:
-                N = np.diag(free.astype(float)) - Jf.T @ np.linalg.solve(A, Jf)
                 Jc = kin.com_jacobian(x)[:2] @ N
                 step += N @ (-Jc.T @ np.linalg.solve(Jc @ Jc.T + DAMPING * np.eye(2),
-                                                     0.3 * ec))
+                                                     com_weight * ec))
+            if pulled:
                 step += posture_gain * (N @ (posture - x))
             j, dj = x[6:], step[6:]
             blocked = free[6:] & (((j <= robot.lower) & (dj < 0))
@@ -217,33 +219,63 @@ def _reference_projection(kin, x0, com_target, posture, posture_gain, max_iterat
             Jf = J * free
         step *= min(1.0, MAX_STEP / float(np.max(np.abs(step))))
         x = clamp_joints(robot, x + step)
-    if guided:
-        ok, x, more = _reference_projection(kin, x, None, None, 0.0, max_iterations,
-                                            stall_window)
-        return ok, x, frozen + more
-    return False, x, frozen
+    if guided or pulled:
+        ok, x, more, also = _reference_projection(kin, x, None, None, 0.0, com_weight,
+                                                  max_iterations, stall_window)
+        return ok, x, it + more, frozen + also
+    return False, x, it, frozen
 
 
+@pytest.mark.parametrize("tasks", ["cm and posture", "cm", "posture"])
 @pytest.mark.parametrize("name,n", [("climber", 3), ("talos", 2), ("hyq", 4)])
-def test_guided_projection_takes_the_steps_of_the_plain_formulation(name, n):
+def test_guided_projection_takes_the_steps_of_the_plain_formulation(name, n, tasks):
     """The projection's steps (the null-space projector applied without forming it, the
     2 × 2 CM solve in closed form, the residual and Jacobian from one walk over the contacts)
-    are those of the plain formulation (:func:`_reference_projection`), joint limits frozen
-    alike: starts far from the manifold drive joints onto their limits."""
+    are those of the plain formulation (:func:`_reference_projection`), with each of the
+    secondary tasks the planner sets (a CM target and a posture: transition samples; a CM
+    target alone: the goal's approach; a posture alone: the start's search), joint limits
+    frozen alike: starts far from the manifold drive joints onto their limits. The same
+    verdict, the same number of iterations, the same configuration."""
     robot, terrain, q, contacts = stance_on_flat_ground(name, n)
     kin = StanceKinematics(robot, terrain, contacts)
     x_ref = robot.to_x(q)
     rng = np.random.default_rng(5)
-    frozen = successes = 0
+    frozen = 0
+    outcomes = set()
     for _ in range(12):
         x0 = x_ref.copy()
         x0[6:] += rng.normal(0.0, 0.8, robot.n_joints)
-        target = kin.com(x_ref)[:2] + rng.normal(0.0, 0.05, 2)
-        res = project_to_manifold(kin, x0, com_target=target, posture=x_ref, posture_gain=0.05,
-                                  max_iterations=25, stall_window=6)
-        ok, x, froze = _reference_projection(kin, x0, target, x_ref, 0.05, 25, 6)
-        assert res.success == ok
+        target = kin.com(x_ref)[:2] + rng.normal(0.0, 0.05, 2) if "cm" in tasks else None
+        posture, gain = (x_ref, 0.05) if "posture" in tasks else (None, 0.0)
+        res = project_to_manifold(kin, x0, com_target=target, com_weight=0.4, posture=posture,
+                                  posture_gain=gain, max_iterations=25, stall_window=6)
+        ok, x, iterations, froze = _reference_projection(kin, x0, target, posture, gain, 0.4,
+                                                         25, 6)
+        assert (res.success, res.iterations) == (ok, iterations)
         np.testing.assert_allclose(res.x, x, atol=1e-8)
-        successes += ok
+        outcomes.add(ok)
         frozen += froze
-    assert frozen > 0 and successes > 0  # the joint-limit branch ran, and both outcomes
+    assert frozen > 0 and True in outcomes  # the joint-limit branch ran; some succeeded
+
+
+@pytest.mark.parametrize("name,n", [("climber", 3), ("talos", 2)])
+def test_residual_and_jacobian_together_are_each_alone(name, n):
+    """``residual_and_jacobian`` (one walk over the contacts, for the Newton steps) gives
+    exactly what ``residual`` and ``jacobian`` give apart (OMPL's callbacks), point contacts
+    with an offset and soles alike."""
+    robot, terrain, q, contacts = stance_on_flat_ground(name, n)
+    kin = StanceKinematics(robot, terrain, contacts)
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        x = robot.to_x(q)
+        x[6:] = np.clip(x[6:] + rng.normal(0.0, 0.3, robot.n_joints), robot.lower, robot.upper)
+        e, J = kin.residual_and_jacobian(x)
+        np.testing.assert_array_equal(e, kin.residual(x))
+        np.testing.assert_array_equal(J, kin.jacobian(x))
+
+
+def test_a_cm_target_must_be_a_horizontal_position():
+    robot, terrain, q, contacts = stance_on_flat_ground("climber", 3)
+    kin = StanceKinematics(robot, terrain, contacts)
+    with pytest.raises(ValueError, match="com_target"):
+        project_to_manifold(kin, robot.to_x(q), com_target=np.zeros(3))
