@@ -22,8 +22,10 @@ these tolerances; ``verify`` implements them with its own code on the exact geom
    :data:`FEATURE_LOCATION_RESOLUTION`. Self
    collisions are checked on every pair the URDF/SRDF does not disable, except pairs already
    in contact at the reference posture (the SRDF's, or the robot file's ``reference`` and
-   ``reference_joints``, clipped into the joint limits), which the model's meshes overlap by
-   design, and, for a robot without an SRDF, pairs of adjacent bodies (:func:`adjacent_bodies`:
+   ``reference_joints``, clipped into the joint limits: overlapping, or within
+   :data:`REFERENCE_CONTACT_DISTANCE` of each other), which the model's meshes overlap or
+   touch by design (Solo-8's hips: its base and upper-leg meshes touch at every hip angle),
+   and, for a robot without an SRDF, pairs of adjacent bodies (:func:`adjacent_bodies`:
    one joint apart, whose joint and its limits keep them apart; the default of MoveIt's setup
    assistant).
 3. **Equilibrium with a margin.** The horizontal CM lies in the support region of the stance
@@ -64,6 +66,12 @@ robot's geometry may touch the terrain (the foot's cap, the sole's rim)."""
 
 SURFACE_TOLERANCE: float = 1e-4
 """Depth (m) inside the terrain below which a point counts as on its surface, not in it."""
+
+REFERENCE_CONTACT_DISTANCE: float = 1e-4
+"""Distance (m) within which two self-collision geometries count as in contact at the
+reference posture (rule 2): coal's collide calls touching meshes apart, and a pair that touches
+by design is reported within any margin at every posture (Solo-8's base and upper legs, 0.000 mm
+apart at every hip angle: 5.7 ms of exact-mesh confirmations per validity check)."""
 
 FEATURE_LOCATION_RESOLUTION: float = 5e-4
 """Size (m) of the cells in which the place of a part deeper than SURFACE_TOLERANCE is resolved

@@ -25,7 +25,7 @@ from .exceptions import (
     UnknownRobot,
 )
 from .paths import ROBOT_FILES
-from .physical_rules import LIMIT_TOLERANCE, adjacent_bodies
+from .physical_rules import LIMIT_TOLERANCE, REFERENCE_CONTACT_DISTANCE, adjacent_bodies
 
 log = logging.getLogger(__name__)
 
@@ -164,17 +164,21 @@ class Robot:
         return ContactGeometry(frame)
 
     def _drop_pairs_in_contact_at_reference(self) -> None:
-        """Remove self-collision pairs that touch in the reference posture (mesh overlaps of
-        neighbouring links that the SRDF does not list); logged."""
+        """Remove self-collision pairs in contact at the reference posture (rule 2: mesh
+        overlaps of neighbouring links that the SRDF does not list, and meshes that touch,
+        within REFERENCE_CONTACT_DISTANCE, by design); logged."""
         data = pin.GeometryData(self.collision_model)
         pin.computeCollisions(self.model, self.data, self.collision_model, data, self.q_ref, False)
+        pin.computeDistances(self.model, self.data, self.collision_model, data, self.q_ref)
         gm = self.collision_model
-        drop = [k for k, r in enumerate(data.collisionResults) if r.isCollision()]
+        drop = [k for k, (c, d) in enumerate(zip(data.collisionResults, data.distanceResults,
+                                                  strict=True))
+                if c.isCollision() or d.min_distance <= REFERENCE_CONTACT_DISTANCE]
         for k in reversed(drop):
             pair = gm.collisionPairs[k]
             self.ignored_pairs.append((gm.geometryObjects[pair.first].name,
                                        gm.geometryObjects[pair.second].name))
-            log.info("%s: pair %s-%s collides at the reference posture; ignored", self.name,
+            log.info("%s: pair %s-%s in contact at the reference posture; ignored", self.name,
                      gm.geometryObjects[pair.first].name, gm.geometryObjects[pair.second].name)
             gm.removeCollisionPair(pair)
 

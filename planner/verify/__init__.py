@@ -8,7 +8,7 @@ the planner only the rules' tolerances, :func:`robots.physical_rules.hold_frame`
   and reference posture against the robot's own definition (its catalogue entry or robot
   file), which the plan must not redefine;
 * :mod:`.model` rebuilds the robot from the URDF/SRDF (mass from the URDF's inertias; self
-  pairs from the SRDF, or without one all but adjacent bodies', minus those in collision at
+  pairs from the SRDF, or without one all but adjacent bodies', minus those in contact at
   the reference posture, computed here);
 * :mod:`.contacts` — rule 1: point contacts (foot spheres) and surface contacts (soles:
   tilt, corners on the hold's plane, centred and headed per ``hold_frame``, inside the patch);

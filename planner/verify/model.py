@@ -2,7 +2,7 @@
 
 Nothing the planner computed is trusted: the mass is the sum of the URDF's inertias, the
 self-collision pairs are URDF × URDF minus the SRDF's disabled pairs (without an SRDF: minus the
-pairs of adjacent bodies, rule 2) minus the pairs already in collision at the reference posture
+pairs of adjacent bodies, rule 2) minus the pairs already in contact at the reference posture
 (the plan's SRDF ``reference`` or the neutral one, with its ``reference_joints`` over it,
 clipped into the joint limits; computed here; the plan's ``ignored_pairs`` is never read).
 Only the plan's ``extra_frames`` (geometry the URDF lacks) are added.
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from robots.physical_rules import adjacent_bodies
+from robots.physical_rules import REFERENCE_CONTACT_DISTANCE, adjacent_bodies
 
 from ..exceptions import PlanFileError
 from ..plan import LimbContact, Plan
@@ -32,7 +32,8 @@ class VerifyModel:
             pairs checked.
         mass: sum of the URDF's link masses (kg).
         limbs: limb → parsed contact geometry; frames: limb → frame id.
-        dropped_pairs: self pairs in collision at the reference posture (dropped).
+        dropped_pairs: self pairs in contact at the reference posture (dropped: overlapping,
+            or within REFERENCE_CONTACT_DISTANCE).
         reference: name of the SRDF posture used (``None``: the neutral configuration).
     """
 
@@ -120,7 +121,8 @@ def build_model(plan: Plan) -> VerifyModel:
     pin.computeCollisions(model, data, gmodel, gdata, q_ref, False)
     dropped = []
     for k in reversed(range(len(gmodel.collisionPairs))):
-        if gdata.collisionResults[k].isCollision():
+        if gdata.collisionResults[k].isCollision() or _pair_distance(gmodel, gdata, k) \
+                <= REFERENCE_CONTACT_DISTANCE:
             pair = gmodel.collisionPairs[k]
             dropped.append((gmodel.geometryObjects[pair.first].name,
                             gmodel.geometryObjects[pair.second].name))
@@ -128,6 +130,18 @@ def build_model(plan: Plan) -> VerifyModel:
     mass = float(sum(inertia.mass for inertia in model.inertias))
     return VerifyModel(model, data, gmodel, exact_geometry_data(gmodel), mass, limbs, frames,
                        sorted(dropped), reference)
+
+
+def _pair_distance(gmodel: pin.GeometryModel, gdata: pin.GeometryData, k: int) -> float:
+    """Coal's distance (m) between pair k's geometries where the last query placed them."""
+    import coal
+
+    pair = gmodel.collisionPairs[k]
+    placed = []
+    for g in (pair.first, pair.second):
+        M = gdata.oMg[g]
+        placed += [gmodel.geometryObjects[g].geometry, coal.Transform3s(M.rotation, M.translation)]
+    return float(coal.distance(*placed, coal.DistanceRequest(), coal.DistanceResult()))
 
 
 def exact_geometry_data(gmodel: pin.GeometryModel) -> pin.GeometryData:

@@ -95,7 +95,7 @@ def verify_plan(plan: Plan, world: Mapping[str, Any] | None = None) -> VerifyRep
     check_world(written, world, report)
     _check_plan_level(plan, vm, report)
     if vm.dropped_pairs:
-        report.notes.append(f"{len(vm.dropped_pairs)} self pairs in collision at the reference "
+        report.notes.append(f"{len(vm.dropped_pairs)} self pairs in contact at the reference "
                             f"posture {vm.reference!r} dropped")
     if plan.margin > 0:
         report.notes.append(f"margin {plan.margin:g} m: checked on the disc of radius "

@@ -193,13 +193,51 @@ def test_without_an_srdf_adjacent_bodies_are_not_paired_but_siblings_are():
     assert not load("hyq").adjacent_pairs  # an SRDF says which pairs to skip
 
 
-@pytest.mark.parametrize("name", ["g1", "go2", "talos", "climber"])
-def test_verify_rebuilds_the_planners_self_pairs(name):
+def test_pairs_touching_at_the_reference_posture_are_not_checked(tmp_path):
+    """Rule 2: a pair in contact at the reference posture is not checked, touching (within
+    REFERENCE_CONTACT_DISTANCE) as well as overlapping: Solo-8's four base–upper-leg pairs,
+    which coal's collide calls apart. The shipped robots have no such pair."""
+    import coal
+    import pinocchio as pin
+
+    from robots.physical_rules import REFERENCE_CONTACT_DISTANCE
+
+    path = tmp_path / "solo8.toml"
+    path.write_text(SOLO8)  # its SRDF, Solo-12's, disables base-shoulder pairs, not these
+    solo8 = load(str(path), fresh=True)
+    touching = {frozenset(("base_link_0", f"{leg}_UPPER_LEG_0"))
+                for leg in ("FL", "FR", "HL", "HR")}
+    assert touching <= {frozenset(p) for p in solo8.ignored_pairs}
+    assert not touching & _pair_names(solo8.collision_model)
+    model, gm = solo8.model, solo8.collision_model
+    data, gd = model.createData(), pin.GeometryData(gm)
+    pin.framesForwardKinematics(model, data, solo8.q_ref)
+    pin.updateGeometryPlacements(model, data, gm, gd)
+    ids = {gm.geometryObjects[i].name: i for i in range(gm.ngeoms)}
+    a, b = ids["base_link_0"], ids["FR_UPPER_LEG_0"]
+
+    def placed(g):
+        M = gd.oMg[g]
+        return gm.geometryObjects[g].geometry, coal.Transform3s(M.rotation, M.translation)
+    assert coal.distance(*placed(a), *placed(b), coal.DistanceRequest(),
+                         coal.DistanceResult()) <= REFERENCE_CONTACT_DISTANCE
+    assert not coal.collide(*placed(a), *placed(b), coal.CollisionRequest(),
+                            coal.CollisionResult())  # touching, not overlapping
+    assert not load("talos").ignored_pairs  # nothing of TALOS's touches at its reference
+
+
+@pytest.mark.parametrize("name", ["g1", "go2", "talos", "climber", "solo8"])
+def test_verify_rebuilds_the_planners_self_pairs(name, tmp_path):
     """One specification (rule 2): verify's own model has the planner robot's self pairs,
-    reference_joints included (the G1's bent knees)."""
+    reference_joints included (the G1's bent knees), pairs touching at the reference posture
+    dropped alike (Solo-8's robot file)."""
     from planner.plan import Plan
     from planner.verify.model import build_model
 
+    if name == "solo8":
+        path = tmp_path / "solo8.toml"
+        path.write_text(SOLO8)
+        name = str(path)
     robot = load(name)
     plan = Plan(robot=robot.load_name, urdf=str(robot.spec.urdf_path()), mass=robot.mass,
                 gravity=[0.0, 0.0, -9.81], holds=[], limbs=dict(robot.contact_geometry),
