@@ -167,18 +167,44 @@ class StanceKinematics:
         return Stance.make(contacts, self.robot.mass)
 
     # ------------------------------------------------------------------ constraint
-    def _residual_from_data(self, data) -> np.ndarray:
-        out = np.empty(self.codimension)
+    def _contact_rows(self, data, x: np.ndarray, residual: bool, jacobian: bool
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """F and (planner-coordinate) dF/dx at the pass in ``data``, in one walk over the
+        contacts, each only if asked (an empty array otherwise): OMPL's closure callbacks ask
+        F and dF/dx apart, the Newton steps of :func:`project_to_manifold` both at once, each
+        ~10⁵ times a search, and a frame's placement and a sole's rotation error are read
+        once for both."""
+        model = self.robot.model
+        m = self.codimension
+        e = np.empty(m if residual else 0)
+        J = np.empty((m, model.nv) if jacobian else (0, 0))
         oMf = data.oMf
         for f, r0, target, R_t, off in self._terms:
+            if jacobian:
+                Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            if R_t is None and off is None:  # a point contact at the end frame's origin
+                if residual:
+                    e[r0:r0 + 3] = oMf[f].translation - target
+                if jacobian:
+                    J[r0:r0 + 3] = Jf[:3]
+                continue
             M = oMf[f]
-            if R_t is None:
-                p = M.translation if off is None else M.translation + M.rotation @ off
-                out[r0:r0 + 3] = p - target
-            else:
-                out[r0:r0 + 3] = M.translation - target
-                out[r0 + 3:r0 + 6] = pin.log3(R_t.T @ M.rotation)
-        return out
+            if R_t is None:  # a point contact at ``off`` in the end frame
+                d = M.rotation @ off
+                if residual:
+                    e[r0:r0 + 3] = M.translation + d - target
+                if jacobian:
+                    J[r0:r0 + 3] = Jf[:3] - pin.skew(d) @ Jf[3:]
+            else:  # a surface contact: the end frame's position and rotation error
+                R = M.rotation
+                E = R_t.T @ R
+                if residual:
+                    e[r0:r0 + 3] = M.translation - target
+                    e[r0 + 3:r0 + 6] = pin.log3(E)
+                if jacobian:
+                    J[r0:r0 + 3] = Jf[:3]
+                    J[r0 + 3:r0 + 6] = (pin.Jlog3(E) @ R.T) @ Jf[3:]
+        return e, (self._to_planner(J, x) if jacobian else J)
 
     def _evaluate(self, x: np.ndarray):
         """One kinematics pass at x (joint Jacobians and frame placements), reused by every
@@ -214,7 +240,7 @@ class StanceKinematics:
     def residual(self, x: np.ndarray) -> np.ndarray:
         """F(x): contact errors (m; rad for a surface's rotation), stacked."""
         x = np.asarray(x, dtype=float)
-        return self._residual_from_data(self._evaluate(x))
+        return self._contact_rows(self._evaluate(x), x, True, False)[0]
 
     def contact_errors(self, x: np.ndarray) -> dict[str, float]:
         """Per limb, the largest of its contact's residual coordinates at x (m; rad for a
@@ -234,57 +260,15 @@ class StanceKinematics:
         T[6:, 6:] = np.eye(n - 6)
         return T
 
-    def _jacobian_from_data(self, model, data, x: np.ndarray) -> np.ndarray:
-        J = np.empty((self.codimension, model.nv))
-        oMf = data.oMf
-        for f, r0, _, R_t, off in self._terms:
-            Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
-            if R_t is None:
-                if off is not None:
-                    J[r0:r0 + 3] = Jf[:3] - pin.skew(oMf[f].rotation @ off) @ Jf[3:]
-                else:
-                    J[r0:r0 + 3] = Jf[:3]
-            else:
-                R = oMf[f].rotation
-                J[r0:r0 + 3] = Jf[:3]
-                J[r0 + 3:r0 + 6] = pin.Jlog3(R_t.T @ R) @ R.T @ Jf[3:]
-        return self._to_planner(J, x)
-
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """dF/dx (codimension × n), analytic."""
         x = np.asarray(x, dtype=float)
-        data = self._evaluate(x)
-        return self._jacobian_from_data(self.robot.model, data, x)
+        return self._contact_rows(self._evaluate(x), x, False, True)[1]
 
     def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F(x) and dF/dx from one kinematics pass, in one walk over the contacts (each
-        frame's placement and a surface's rotation error read once for both: the Newton
-        steps of :func:`project_to_manifold` ask for the pair ~10⁵ times a search)."""
+        """F(x) and dF/dx from one kinematics pass and one walk over the contacts."""
         x = np.asarray(x, dtype=float)
-        data = self._evaluate(x)
-        model = self.robot.model
-        e = np.empty(self.codimension)
-        J = np.empty((self.codimension, model.nv))
-        oMf = data.oMf
-        for f, r0, target, R_t, off in self._terms:
-            M = oMf[f]
-            Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
-            if R_t is None:
-                if off is None:
-                    e[r0:r0 + 3] = M.translation - target
-                    J[r0:r0 + 3] = Jf[:3]
-                else:
-                    d = M.rotation @ off
-                    e[r0:r0 + 3] = M.translation + d - target
-                    J[r0:r0 + 3] = Jf[:3] - pin.skew(d) @ Jf[3:]
-            else:
-                R = M.rotation
-                E = R_t.T @ R
-                e[r0:r0 + 3] = M.translation - target
-                e[r0 + 3:r0 + 6] = pin.log3(E)
-                J[r0:r0 + 3] = Jf[:3]
-                J[r0 + 3:r0 + 6] = (pin.Jlog3(E) @ R.T) @ Jf[3:]
-        return e, self._to_planner(J, x)
+        return self._contact_rows(self._evaluate(x), x, True, True)
 
     def com_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """CM (m) and d(CM)/dx (3 × n) from the pass at x (:meth:`_evaluate`)."""
