@@ -234,6 +234,23 @@ class TestSampleCache:
 
     __contains__ = contains
 
+    def margin_test(self, margin: float):
+        """:meth:`contains` at a fixed ``margin`` (m, > 0) as one callable on a point
+        ``(x, y)`` of two floats, for a caller that asks it many times (a validity check): the
+        margin is checked once, not per query, and the point's coordinates only for being
+        finite (:class:`InvalidQuery` otherwise). The same answers and counters as
+        :meth:`contains`."""
+        r = check_length(margin, "margin", allow_zero=False)
+        contains_margin, isfinite = self._contains_margin, math.isfinite
+
+        def test(point: tuple[float, float]) -> bool:
+            x, y = point
+            if not (isfinite(x) and isfinite(y)):
+                raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+            return contains_margin(x, y, r)
+
+        return test
+
     def contains_many(self, points, margin: float = 0.0) -> np.ndarray:
         """Answer a batch of queries (k×2, m) in input order; returns a boolean array.
 

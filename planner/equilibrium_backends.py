@@ -135,6 +135,13 @@ class TestSampleBackend(EquilibriumBackend):
         """The stance's TEST-SAMPLE cache (the planner samples CM targets from it)."""
         return self.tester(key, stance)  # type: ignore[return-value]
 
+    def query(self, key: Hashable, stance: Stance, margin: float = 0.0) -> Callable[..., bool]:
+        """As :meth:`EquilibriumBackend.query`; with a margin, the cache's
+        :meth:`equilibrium.TestSampleCache.margin_test` (the margin checked once)."""
+        if margin:
+            return self.cache(key, stance).margin_test(margin)
+        return super().query(key, stance, margin)
+
 
 class SocpBackend(EquilibriumBackend):
     """One SOCP (8) per query (exact)."""

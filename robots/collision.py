@@ -454,28 +454,35 @@ class CollisionChecker:
     def _broad_phases(self) -> None:
         """Two broad phases over the one geometry model's indexing, whose objects the
         callback on that model (:attr:`geometry_model`, :attr:`geometry_data`) judges: the
-        robot's (:attr:`broadphase`: its geometries, the self pairs only), updated at every
-        query, and the terrain's (:attr:`terrain_broadphase`: the kept pieces), static,
-        updated only when culling changes what it holds. A query asks the robot's against
-        itself and against the terrain's.
+        robot's (:attr:`broadphase`: its geometries, no pairs), updated at every query, and
+        the terrain's (:attr:`terrain_broadphase`: the kept pieces), static, updated only when
+        culling changes what it holds. A query asks the robot's against itself and against
+        the terrain's, and places only the robot's geometries (the terrain's placements in
+        :attr:`geometry_data` are set once, here).
 
         Why: Pinocchio's update walks every pair of its model to find each object's
         security margin, about 45 instructions a pair: on climber-wall (1 281 pairs, 21
         robot geometries, 69 terrain pieces) a third of the whole validity check, and the
         terrain pieces' bounds were recomputed at every query although they never move.
-        The robot's model here has the self pairs alone (108 on the climber).
 
         Each has a model of its own that shares the whole model's geometries (which the
-        callback checks) and numbering: the robot's holds the robot's geometries, which come
-        first, and the self pairs, which come first too (Pinocchio's update reads the whole
-        model's data by those indices); the terrain's is a copy of the whole model
-        (``pin.GeometryModel``'s copy shares the geometries and has its own flags) whose
-        robot geometries are zero-volume spheres, which the broad phase leaves out, so that
-        a pair (one per piece, with such a sphere) can give every piece its inflation, in a
-        data of its own: the largest security margin plus break distance of any terrain pair
-        in either of its states (collision or feature rule). A robot geometry and a piece
-        are then reported whenever their bounds are closer than any margin of theirs, as by
-        one manager over the whole model (which inflates each side by half of it)."""
+        callback checks) and numbering. The robot's holds the robot's geometries, which come
+        first, and no pairs: its objects are not inflated, so a self pair is reported when
+        the bounds of its two geometries overlap, and the callback (which knows the whole
+        model's pairs) judges it. A pair whose bounds do not overlap is apart, so none is lost
+        that the security margin would have had confirmed on the exact geometries (the
+        margin is there for coal's boolean test, which misses shallow penetrations, not for
+        pairs apart; the verdicts of 52 000 plan and perturbed configurations of seven
+        scenarios were unchanged, docs/NOTES.md, session 27), and the update walks no pairs
+        (with the robot's geometries alone placed: 8 k instructions a check fewer on the
+        climber, 52 k on TALOS). The
+        terrain's is a copy of the whole model (``pin.GeometryModel``'s copy shares the
+        geometries and has its own flags) whose robot geometries are zero-volume spheres,
+        which the broad phase leaves out, so that a pair (one per piece, with such a sphere)
+        can give every piece its inflation, in a data of its own: the largest security
+        margin plus break distance of any terrain pair in either of its states (collision or
+        feature rule). A robot geometry and a piece are then reported whenever their bounds
+        are closer than any margin of theirs."""
         gm, gd = self.geometry_model, self.geometry_data
         pairs = list(gm.collisionPairs)
         terrain = set(self.terrain_geoms)
@@ -484,12 +491,10 @@ class CollisionChecker:
                 p.first in terrain or p.second in terrain for p in pairs[:self.self_pairs]):
             raise AssertionError("the robot's geometries and self pairs must come first")
         # The robot's: its geometries alone (the same indices: they come first), sharing
-        # the geometries, and the self pairs (the first ones, the same indices).
+        # the geometries.
         robot_gm = pin.GeometryModel()
         for g in robot_side:
             robot_gm.addGeometryObject(gm.geometryObjects[g])
-        for pair in pairs[:self.self_pairs]:
-            robot_gm.addCollisionPair(pair)
         requests = gd.collisionRequests
         inflation = max([0.0] + [requests[k].break_distance + max(m, 0.0)
                                  for k in range(self.self_pairs, len(pairs))
@@ -512,6 +517,9 @@ class CollisionChecker:
         self.broadphase = BROAD_PHASE(self._model, robot_gm, gd)
         self.terrain_broadphase = BROAD_PHASE(self._model, terrain_gm, terrain_gd)
         self.terrain_broadphase.update(False)
+        # The terrain's placements in the whole model's data, once: they never move, and a
+        # query updates the robot's geometries alone.
+        pin.updateGeometryPlacements(self._model, self._data, gm, gd, self.robot.q_ref)
 
     def _broad_phase_hit(self) -> bool:
         """Whether the broad phases report a pair (its index in :attr:`_first_hit`) at the
@@ -972,7 +980,7 @@ class CollisionChecker:
         """Whether q breaks the rule: a collision outside the active features (``features``:
         limb → holds, see :data:`ActiveFeatures`; none: no geometry may touch)."""
         features = self._prepare(q, features)
-        _update_placements(self._model, self._data, self.geometry_model, self.geometry_data, q)
+        _update_placements(self._model, self._data, self._robot_gm, self.geometry_data, q)
         self.broadphase.update(False)
         return self._broad_phase_hit() and self._confirmed(features)
 
@@ -982,7 +990,7 @@ class CollisionChecker:
         (``pin.centerOfMass(model, checker.data, q, False)`` computes them, say): the joint
         placements are not computed again, only the geometries' from them."""
         features = self._prepare(q, features)
-        _update_placements(self._model, self._data, self.geometry_model, self.geometry_data)
+        _update_placements(self._model, self._data, self._robot_gm, self.geometry_data)
         self.broadphase.update(False)
         return self._broad_phase_hit() and self._confirmed(features)
 

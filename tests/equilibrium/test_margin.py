@@ -131,6 +131,23 @@ def test_the_batch_with_a_margin_equals_one_by_one(shipped_stance):
     assert many.queries == len(pts) and many.hits + many.updates == many.queries
 
 
+def test_a_margin_test_answers_and_counts_as_contains_does(shipped_stance):
+    rng = np.random.default_rng(13)
+    lo, hi = query_box(shipped_stance)
+    pts = [(float(x), float(y)) for x, y in rng.uniform(lo, hi, size=(600, 2))]
+    one, fixed = TestSampleCache(shipped_stance), TestSampleCache(shipped_stance)
+    test = fixed.margin_test(0.02)
+    assert [one.contains(p, margin=0.02) for p in pts] == [test(p) for p in pts]
+    for counter in ("queries", "hits", "updates", "socps"):
+        assert getattr(fixed, counter) == getattr(one, counter), counter
+    for bad in ((math.nan, 0.0), (0.0, math.inf)):
+        with pytest.raises(InvalidQuery):
+            test(bad)
+    for margin in (0.0, -0.01, math.nan, "1 cm"):
+        with pytest.raises(InvalidQuery):
+            fixed.margin_test(margin)
+
+
 def test_margin_queries_share_the_cache_and_its_counters():
     stance = Stance.load(__import__("pathlib").Path(__file__).parents[2]
                          / "experiments/stances/tripod_steep.json")

@@ -73,6 +73,7 @@ def test_culled_verdicts_are_those_of_the_whole_terrain(name):
         assert verdict == expected, i
         if i % 10 == 8:
             _assert_broad_phases_follow_the_kept_boxes(culled)
+            _assert_every_geometry_placed_at(culled, q)
         if i % 10 == 9:  # every pair, placed at q without the broad phase
             assert bool(culled.colliding_pairs(q, features)) == expected
         rejected += verdict
@@ -147,3 +148,14 @@ def test_bounding_radius_is_the_farthest_point_of_each_primitive_and_mesh():
     inside = np.einsum("tk,tkj->tj", w, vertices[triangles])  # a point of every triangle
     assert np.linalg.norm(inside, axis=1).max() <= bounding_radius(mesh) + 1e-12
     assert np.linalg.norm(vertices, axis=1).max() == pytest.approx(bounding_radius(mesh))
+
+
+def _assert_every_geometry_placed_at(checker: CollisionChecker, q: np.ndarray) -> None:
+    """After a query at q, the checker's data places every geometry (the robot's, which a
+    query moves, and the terrain's, placed once) where a whole update at q does."""
+    model, gm = checker.robot.model, checker.geometry_model
+    gd = pin.GeometryData(gm)
+    pin.updateGeometryPlacements(model, model.createData(), gm, gd, q)
+    for g in range(gm.ngeoms):
+        assert np.allclose(checker.geometry_data.oMg[g].homogeneous, gd.oMg[g].homogeneous,
+                           atol=1e-12), gm.geometryObjects[g].name
