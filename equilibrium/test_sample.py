@@ -236,10 +236,11 @@ class TestSampleCache:
 
     def margin_test(self, margin: float):
         """:meth:`contains` at a fixed ``margin`` (m, > 0) as one callable on a point
-        ``(x, y)`` of two floats, for a caller that asks it many times (a validity check): the
-        margin is checked once, not per query, and the point's coordinates only for being
-        finite (:class:`InvalidQuery` otherwise). The same answers and counters as
-        :meth:`contains`."""
+        ``(x, y)`` of two Python floats, for a caller that asks it many times and makes the
+        point itself (the planner's validity check): the margin is checked once, not per
+        query, and the point only for being finite (:class:`InvalidQuery` otherwise): a
+        caller with points of any other kind asks :meth:`contains`, which checks everything.
+        The same answers and counters as :meth:`contains`."""
         r = check_length(margin, "margin", allow_zero=False)
         contains_margin, isfinite = self._contains_margin, math.isfinite
 

@@ -6,15 +6,17 @@ there no deeper than :data:`~robots.physical_rules.PENETRATION_TOLERANCE`; anywh
 collision is a collision. Active features are those of the stance's contacts and of a swinging
 limb at the hold it lifts off or touches down on (:class:`ActiveFeatures`).
 
-How it is checked (the planner's implementation; ``stanceplan verify`` has its own): one
-broad phase (coal's, through Pinocchio, stopping at the first reported pair) over every self pair
-and every robot–terrain pair, on the convex hulls of the meshes
+How it is checked (the planner's implementation; ``stanceplan verify`` has its own): a broad
+phase (coal's, through Pinocchio, stopping at the first reported pair: the robot's geometries
+against themselves and against the terrain's, :meth:`CollisionChecker._broad_phases`) over
+every self pair and every robot–terrain pair, on the convex hulls of the meshes
 (:mod:`robots.simplified_geometry`: free with hulls implies free with meshes). A reported pair
 is judged by its own test; if it passes it is set aside and the broad phase asked again at the
 same placements, so a check that reports nothing costs one pass in C++:
 
 * a self pair, or a terrain pair of a body that is not an active limb's end body: reported
-  within the hulls' security margin (every pair has it: coal's boolean query misses shallow
+  when their bounds overlap and the hulls are within their security margin (every pair has
+  it: coal's boolean query misses shallow
   penetrations of primitives as well as of hulls), a collision when its exact geometries
   collide (coal's collide with contacts); so the hulls are a filter and never reject what the
   meshes accept;
@@ -30,9 +32,9 @@ same placements, so a check that reports nothing costs one pass in C++:
 
 Terrain boxes out of the robot's reach are set aside (:meth:`CollisionChecker._cull`: a bound
 on the distance from the root to any geometry, :func:`_reach`, and a centre moved only when the
-root has gone CULL_SLACK from it): they could never be reported, and each costs the broad phase
-its bounding box, its sort and its pairs' margins on every query (the climber's 62–86 boxes,
-of which about 30 stay). A box whose world bounding box reaches far beyond it (a long tilted
+root has gone CULL_SLACK from it): they could never be reported, and each kept one costs the
+terrain's broad phase a place in its sorted lists, which every query scans (the climber's 62–86
+boxes, of which about 30 stay). A box whose world bounding box reaches far beyond it (a long tilted
 box: the 80° wall, a slope's slab) is tiled by pieces that hug it (:func:`box_pieces`), so that
 far pieces are culled and near ones are not reported for links that only overlap the whole
 box's bounding box; the feature rule judges the whole box, so verdicts do not change.
@@ -178,9 +180,10 @@ def piece_looseness(gm: pin.GeometryModel) -> float:
     """The looseness (m) allowed to a terrain piece (:func:`box_pieces`): the median diameter
     of the robot's geometries in ``gm`` (twice their bounding radius).
 
-    Each piece costs the broad phase a pair per robot geometry (about 45 instructions a pair
-    per check in Pinocchio's margin pass), each link its loose bounding box overlaps a GJK
-    test. On climber-wall plan replays (callgrind, instructions per check) a half, one, two,
+    Each piece costs the broad phase a place in its sorted lists (and, when this was measured,
+    a pair per robot geometry in Pinocchio's margin pass, about 45 instructions a pair per
+    check; the terrain's broad phase is now static), each link its loose bounding box overlaps
+    a GJK test. On climber-wall plan replays (callgrind, instructions per check) a half, one, two,
     three and four median radii gave 249 k, 202 k, 199 k, 202 k and 212 k (whole boxes 232 k),
     on hyq-slope's one and two radii 258 k and 267 k (whole 294 k): a flat optimum between one
     radius and a few (docs/NOTES.md, session 13)."""
@@ -385,8 +388,9 @@ class CollisionChecker:
         # Coal's boolean collision query (GJK without contacts, the broad phase's) misses
         # shallow penetrations of convex shapes: of hulls (a 0.04-0.7 mm torso-arm one, session
         # 4), and of primitives too (the climber's coxa cylinder 0.5 mm into a ledge box,
-        # reported free; climber-traverse seed 3, session 11). So every pair is reported within
-        # HULL_SECURITY_MARGIN and confirmed by coal's collide with contacts (GJK and EPA).
+        # reported free; climber-traverse seed 3, session 11). So every pair whose bounds
+        # overlap is reported within HULL_SECURITY_MARGIN and confirmed by coal's collide with
+        # contacts (GJK and EPA); a pair whose bounds do not overlap is apart.
         apply_hull_margin(gm, self.geometry_data, every_pair=True)
         self._model = robot.model
         self._data = robot.model.createData()
@@ -469,13 +473,17 @@ class CollisionChecker:
         callback checks) and numbering. The robot's holds the robot's geometries, which come
         first, and no pairs: its objects are not inflated, so a self pair is reported when
         the bounds of its two geometries overlap, and the callback (which knows the whole
-        model's pairs) judges it. A pair whose bounds do not overlap is apart, so none is lost
-        that the security margin would have had confirmed on the exact geometries (the
-        margin is there for coal's boolean test, which misses shallow penetrations, not for
-        pairs apart; the verdicts of 52 000 plan and perturbed configurations of seven
-        scenarios were unchanged, docs/NOTES.md, session 27), and the update walks no pairs
-        (with the robot's geometries alone placed: 8 k instructions a check fewer on the
-        climber, 52 k on TALOS). The
+        model's pairs) judges it. A pair whose bounds do not overlap is apart, and a pair is a
+        collision only when its exact geometries collide at no margin
+        (:meth:`_exact_pair_collides`), so no verdict changes: the security margin is there
+        for coal's boolean test, which misses shallow penetrations (whose bounds overlap),
+        not for pairs apart (the verdicts of 52 000 plan and perturbed configurations of
+        seven scenarios were unchanged, docs/NOTES.md, session 27). The update walks no
+        pairs: with the robot's geometries alone placed, 8 k instructions a check fewer on
+        the climber and 52 k on TALOS. The robot's model holds copies of the whole model's
+        robot geometry objects (their placements copied, their geometries shared): a
+        geometry's placement changed in :attr:`geometry_model` after construction would not
+        be seen. The
         terrain's is a copy of the whole model (``pin.GeometryModel``'s copy shares the
         geometries and has its own flags) whose robot geometries are zero-volume spheres,
         which the broad phase leaves out, so that a pair (one per piece, with such a sphere)
@@ -517,8 +525,8 @@ class CollisionChecker:
         self.broadphase = BROAD_PHASE(self._model, robot_gm, gd)
         self.terrain_broadphase = BROAD_PHASE(self._model, terrain_gm, terrain_gd)
         self.terrain_broadphase.update(False)
-        # The terrain's placements in the whole model's data, once: they never move, and a
-        # query updates the robot's geometries alone.
+        # The terrain's placements in the whole model's data, once: they never move (on the
+        # universe joint), and a query updates the robot's geometries alone.
         pin.updateGeometryPlacements(self._model, self._data, gm, gd, self.robot.q_ref)
 
     def _broad_phase_hit(self) -> bool:

@@ -138,11 +138,13 @@ def test_a_margin_test_answers_and_counts_as_contains_does(shipped_stance):
     one, fixed = TestSampleCache(shipped_stance), TestSampleCache(shipped_stance)
     test = fixed.margin_test(0.02)
     assert [one.contains(p, margin=0.02) for p in pts] == [test(p) for p in pts]
-    for counter in ("queries", "hits", "updates", "socps"):
-        assert getattr(fixed, counter) == getattr(one, counter), counter
+    counters = ("queries", "hits", "updates", "declared", "fallbacks", "socps")
+    assert [getattr(fixed, c) for c in counters] == [getattr(one, c) for c in counters]
+    before = [getattr(fixed, c) for c in counters]
     for bad in ((math.nan, 0.0), (0.0, math.inf)):
         with pytest.raises(InvalidQuery):
             test(bad)
+    assert [getattr(fixed, c) for c in counters] == before  # a refused point is no query
     for margin in (0.0, -0.01, math.nan, "1 cm"):
         with pytest.raises(InvalidQuery):
             fixed.margin_test(margin)

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from equilibrium import Contact, SocpPerQuery, SolverError, Stance
+from equilibrium import Contact, InvalidQuery, SocpPerQuery, SolverError, Stance
 from experiments.cli import main
 from planner import (
     BACKENDS,
@@ -72,6 +72,21 @@ def test_exact_backends_agree_with_one_socp_per_query(wall):
     stats = ts.stats.to_dict()
     assert stats["queries"] == 400 and stats["stances"] == 1
     assert stats["socp_fraction"] < 0.1  # the point of TEST-SAMPLE
+
+
+def test_a_margin_query_answers_as_contains_and_contains_checks_every_point(wall):
+    sc, robot, q0, kin = wall
+    stance = kin.equilibrium_stance()
+    key = tuple(sorted(sc.start_stance.items()))
+    rng = np.random.default_rng(3)
+    pts = [(float(x), float(y)) for x, y in rng.uniform([-0.4, -0.6], [0.4, 0.4], (300, 2))]
+    fast, checked = make_backend("test-sample"), make_backend("test-sample")
+    query = fast.query(key, stance, 0.01)
+    assert [query(p) for p in pts] == [checked.contains(key, stance, p, 0.01) for p in pts]
+    # contains checks any point, the fast query's callers make theirs
+    for bad in ((0.0, 0.0, 0.0), ("a", "b"), (0.0, float("nan"))):
+        with pytest.raises(InvalidQuery):
+            checked.contains(key, stance, bad, 0.01)
 
 
 def test_the_cache_is_per_stance_and_reused(wall):

@@ -94,6 +94,10 @@ def _assert_broad_phases_follow_the_kept_boxes(checker: CollisionChecker) -> Non
     assert {g for g in range(ngeoms) if held[g]} == kept
     held = checker.broadphase.getCollisionObjectStatus()
     assert len(held) == ngeoms - len(terrain) and all(held)
+    # The robot's objects are not inflated (its broad phase holds no pairs): a self pair is
+    # reported when its bounds overlap, and the comparisons with colliding_pairs show no
+    # verdict lost.
+    assert not checker.broadphase.getCollisionObjectInflation().any()
     assert checker.broadphase.check() and checker.terrain_broadphase.check()
     assert all(checker.geometry_data.activeCollisionPairs)
     # Each kept piece inflated by the largest break distance plus margin (either state) of
@@ -158,4 +162,4 @@ def _assert_every_geometry_placed_at(checker: CollisionChecker, q: np.ndarray) -
     pin.updateGeometryPlacements(model, model.createData(), gm, gd, q)
     for g in range(gm.ngeoms):
         assert np.allclose(checker.geometry_data.oMg[g].homogeneous, gd.oMg[g].homogeneous,
-                           atol=1e-12), gm.geometryObjects[g].name
+                           rtol=0.0, atol=1e-12), gm.geometryObjects[g].name
