@@ -109,6 +109,23 @@ rebuilds cost at most about as much as the stale lookups they save, however the 
 and queries interleave."""
 
 
+def query_point(point) -> tuple[float, float]:
+    """A query's horizontal CM position ``point`` = (x, y) (m) as two floats; raises
+    :class:`InvalidQuery` unless it is two finite numbers (the check of every single query:
+    :meth:`TestSampleCache.contains`, :meth:`~TestSampleCache.margin_test`,
+    :meth:`~TestSampleCache.margin`)."""
+    try:
+        x = float(point[0])
+        y = float(point[1])
+        if len(point) != 2:
+            raise IndexError
+    except (TypeError, ValueError, IndexError):
+        raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+    return x, y
+
+
 class TestSampleCache:
     """Per-stance TEST-SAMPLE cache (Fig. 7) with counters.
 
@@ -206,15 +223,7 @@ class TestSampleCache:
         every positive margin is answered ``False``; an unbounded region is replaced by its
         intersection with the bounding box, whose sides then count as boundary.
         """
-        try:
-            x = float(point[0])
-            y = float(point[1])
-            if len(point) != 2:
-                raise IndexError
-        except (TypeError, ValueError, IndexError):
-            raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+        x, y = query_point(point)
         if margin:
             if not (margin.__class__ is float and 0.0 < margin < math.inf):
                 margin = check_length(margin, "margin")
@@ -236,18 +245,14 @@ class TestSampleCache:
 
     def margin_test(self, margin: float):
         """:meth:`contains` at a fixed ``margin`` (m, > 0) as one callable on a point
-        ``(x, y)`` of two Python floats, for a caller that asks it many times and makes the
-        point itself (the planner's validity check): the margin is checked once, not per
-        query, and the point only for being finite (:class:`InvalidQuery` otherwise): a
-        caller with points of any other kind asks :meth:`contains`, which checks everything.
-        The same answers and counters as :meth:`contains`."""
+        ``(x, y)``, for a caller that asks it many times (the planner's validity check): the
+        margin is checked once, not per query; the point as :meth:`contains` checks it
+        (:func:`query_point`). The same answers, counters and errors as :meth:`contains`."""
         r = check_length(margin, "margin", allow_zero=False)
-        contains_margin, isfinite = self._contains_margin, math.isfinite
+        contains_margin = self._contains_margin
 
-        def test(point: tuple[float, float]) -> bool:
-            x, y = point
-            if not (isfinite(x) and isfinite(y)):
-                raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+        def test(point) -> bool:
+            x, y = query_point(point)
             return contains_margin(x, y, r)
 
         return test
@@ -457,15 +462,7 @@ class TestSampleCache:
         point on the segment gets upper = 0; unbounded → the distance to the boundary of Y ∩
         the bounding box.
         """
-        try:
-            x = float(point[0])
-            y = float(point[1])
-            if len(point) != 2:
-                raise IndexError
-        except (TypeError, ValueError, IndexError):
-            raise InvalidQuery(f"a query must be (x, y), got {point!r}", value=point) from None
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise InvalidQuery(f"a query must be finite, got {point!r}", value=point)
+        x, y = query_point(point)
         acc = (DEFAULT_MARGIN_ACCURACY * self.approx.length_scale if accuracy is None
                else check_length(accuracy, "accuracy", allow_zero=False))
         self.queries += 1

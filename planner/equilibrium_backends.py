@@ -85,17 +85,12 @@ class EquilibriumBackend:
     def contains(self, key: Hashable, stance: Stance, cm_xy, margin: float = 0.0) -> bool:
         """Whether the CM at ``cm_xy`` (m) is in equilibrium for the stance ``key``, at least
         ``margin`` (m) inside this backend's region."""
-        query = self._checked_query(key, stance, margin)
+        query = self.query(key, stance, margin)
         start = time.perf_counter()
         answer = bool(query(cm_xy))
         self._stats.time += time.perf_counter() - start
         self._stats.queries += 1
         return answer
-
-    def _checked_query(self, key: Hashable, stance: Stance, margin: float) -> Callable[..., bool]:
-        """The test :meth:`contains` asks: :meth:`query`'s, unless a backend's fast query
-        takes only the points the validity check makes."""
-        return self.query(key, stance, margin)
 
     def query(self, key: Hashable, stance: Stance, margin: float = 0.0) -> Callable[..., bool]:
         """The stance's test at this margin as one callable on ``cm_xy``, for a caller that
@@ -142,15 +137,10 @@ class TestSampleBackend(EquilibriumBackend):
 
     def query(self, key: Hashable, stance: Stance, margin: float = 0.0) -> Callable[..., bool]:
         """As :meth:`EquilibriumBackend.query`; with a margin, the cache's
-        :meth:`equilibrium.TestSampleCache.margin_test` (the margin checked once; the point
-        must be two Python floats, as the validity check makes it)."""
+        :meth:`equilibrium.TestSampleCache.margin_test` (the margin checked once, not per
+        query)."""
         if margin:
             return self.cache(key, stance).margin_test(margin)
-        return super().query(key, stance, margin)
-
-    def _checked_query(self, key: Hashable, stance: Stance, margin: float) -> Callable[..., bool]:
-        """:meth:`contains` takes any point: the cache's own
-        :meth:`~equilibrium.TestSampleCache.contains`, which checks it."""
         return super().query(key, stance, margin)
 
 

@@ -16,8 +16,8 @@ same placements, so a check that reports nothing costs one pass in C++:
 
 * a self pair, or a terrain pair of a body that is not an active limb's end body: reported
   when their bounds overlap and the hulls are within their security margin (every pair has
-  it: coal's boolean query misses shallow
-  penetrations of primitives as well as of hulls), a collision when its exact geometries
+  it: coal's boolean query misses shallow penetrations of primitives as well as of hulls),
+  a collision when its exact geometries
   collide (coal's collide with contacts); so the hulls are a filter and never reject what the
   meshes accept;
 * a terrain pair of an active limb's end body (the body carrying its end frame and any body
@@ -483,8 +483,9 @@ class CollisionChecker:
         the climber and 52 k on TALOS. The robot's model holds copies of the whole model's
         robot geometry objects (their placements copied, their geometries shared): a
         geometry's placement changed in :attr:`geometry_model` after construction would not
-        be seen. The
-        terrain's is a copy of the whole model (``pin.GeometryModel``'s copy shares the
+        be seen.
+
+        The terrain's is a copy of the whole model (``pin.GeometryModel``'s copy shares the
         geometries and has its own flags) whose robot geometries are zero-volume spheres,
         which the broad phase leaves out, so that a pair (one per piece, with such a sphere)
         can give every piece its inflation, in a data of its own: the largest security

@@ -141,7 +141,7 @@ def test_a_margin_test_answers_and_counts_as_contains_does(shipped_stance):
     counters = ("queries", "hits", "updates", "declared", "fallbacks", "socps")
     assert [getattr(fixed, c) for c in counters] == [getattr(one, c) for c in counters]
     before = [getattr(fixed, c) for c in counters]
-    for bad in ((math.nan, 0.0), (0.0, math.inf)):
+    for bad in ((math.nan, 0.0), (0.0, math.inf), (0.0, 0.0, 0.0), ("a", "b"), 1.0):
         with pytest.raises(InvalidQuery):
             test(bad)
     assert [getattr(fixed, c) for c in counters] == before  # a refused point is no query
